@@ -1,4 +1,4 @@
-# Grasp recognition (node `grasp_classifier`, pbd_grasp.recognition): segmentation and the model.
+# Grasp recognition (node `grasp_classifier`, pbd_grasp.grasp_recognition): segmentation and the model.
 grasp_classifier:
   ros__parameters:
     # Trained model (.npz). Empty = the package's models/grasp_classifier/model.npz, written by
@@ -6,6 +6,9 @@ grasp_classifier:
     model_path: ""
     # Wrist poses older than this (stream time) are not paired with a glove sample [s].
     max_wrist_age_s: 0.5
+    # A glove sample stamped this much after the previous one (or any time before it) is dropped and
+    # counted, and does not become the reference: one bad stamp cannot poison the stream [s].
+    max_stamp_jump_s: 10.0
     segmentation:
       # Activation = RMS over the 16 hand sensors of (reading - resting baseline). Every grasp type
       # moves the hand ~18 deg RMS away from rest; noise alone ~0.7 deg.

@@ -5,7 +5,8 @@ hand_sim:
     start_timeout_s: 10.0    # no effort command for tick 0 this long after execute_grasp -> failed [s]
     tick_timeout_s: 0.05     # no command for the current tick this long -> hold the last one, count it [s]
     spin_s: 0.0005           # busy-poll this long for the command before blocking [s] (0: block)
-    resend_s: 0.05           # re-send the tick-0 state this often until the controller answers [s]
+    resend_s: 0.02           # re-send the current state this often while its command is missing [s]
+                             # (< tick_timeout_s: a lost state or command is re-sent before it times out)
     camera_rate_hz: 1.0      # /camera/image_raw while no episode runs (rendering ~10-30 ms); 0 = off
     camera_width: 640
     camera_height: 480

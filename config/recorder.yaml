@@ -8,7 +8,8 @@ recorder:
     include_regex: ""       # whole-name regex of topics to record; "" = none
     exclude_regex: ""       # whole-name regex of topics never to record; "" = none
     max_bag_size: 0         # start a new .mcap file once one reaches this size [bytes]; 0 = never split
-    chunk_size: 1048576     # uncompressed MCAP chunk [bytes]: compression unit, and the most a SIGKILL loses
+    chunk_size: 1048576     # uncompressed MCAP chunk [bytes]: the compression unit
+    flush_s: 0.5            # a chunk is written at least this often [s]: a SIGKILL loses at most this much
     compression: zstd       # chunk compression: zstd | none
     polling_interval_s: 0.1 # how often the graph is scanned for new topics [s] (ros2 bag: 100 ms)
     queue_depth: 1000       # keep-last depth of each subscription [messages]; 1 s at 1 kHz rides out stalls

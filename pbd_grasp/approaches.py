@@ -5,7 +5,7 @@ spherical coordinates with the origin in the object center of mass and in Cartes
 using random displacement vectors". Power grasps vary (theta, phi, psi) on a 9 x 17 x 9 grid (1,377);
 precision grasps additionally retract the hand a distance d after contact, six times (8,262).
 
-All approaches are `pbd_grasp.core_types.Approach` in the target object's frame: theta [rad] polar angle
+All approaches are `pbd_grasp.vocabulary.Approach` in the target object's frame: theta [rad] polar angle
 from +z (0 = from above), phi [rad] azimuth, psi [rad] hand roll about the approach axis, standoff [m]
 start distance of the palm from the centre of mass. Generators return lists in a fixed order, so a
 sweep built from them is reproducible.
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from pbd_grasp.core_types import Approach
+from pbd_grasp.vocabulary import Approach
 
 DEFAULT_STANDOFF_M = 0.25
 

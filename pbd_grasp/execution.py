@@ -16,64 +16,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
-from pbd_grasp.control.hybrid import PHASES
-from pbd_grasp.core_types import (BARRETT_GRASPS, POWER, PRECISION, SIMULATION_ERROR, Approach,
-                                  GraspOutcome, TablePose)
-
-TICK_S = 0.001  # the simulator's step [s]
+from pbd_grasp.mapping import PlannedGrasp
+from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
 
 
-@dataclass(frozen=True)
-class EpisodePlan:
-    """What one grasp episode executes (the plain form of pbd_grasp_msgs/GraspPlan).
-
-    preshape_rad: (4,) initial spread, f1, f2, f3 [rad]; force_setpoint_n: grasp force [N] (0 = the
-    controller's default of 5 N); gains: (4,) diagonal of D or None for the configured ones;
-    duration_s: controller time [s] of simulated time; believed_pose: plan the approach for this
-    object pose instead of the true one (pose-error experiments), None = true pose.
-    """
-
-    barrett_grasp: str
-    preshape_rad: np.ndarray
-    approach: Approach
-    strategy: str = POWER
-    retractions: int = 0
-    retraction_distance_m: float = 0.0
-    force_setpoint_n: float = 5.0
-    gains: np.ndarray | None = None
-    duration_s: float = 5.0
-    believed_pose: TablePose | None = None
-
-    def __post_init__(self) -> None:
-        if self.barrett_grasp not in BARRETT_GRASPS:
-            raise ValueError(f"unknown barrett_grasp {self.barrett_grasp!r}; expected {BARRETT_GRASPS}")
-        preshape = np.array(self.preshape_rad, dtype=float).reshape(-1)
-        if preshape.shape != (4,) or not np.all(np.isfinite(preshape)):
-            raise ValueError(f"preshape_rad must be 4 finite angles [rad], got {self.preshape_rad!r}")
-        object.__setattr__(self, "preshape_rad", preshape)
-        if self.strategy not in (POWER, PRECISION):
-            raise ValueError(f"strategy must be {POWER!r} or {PRECISION!r}, got {self.strategy!r}")
-        if int(self.retractions) != self.retractions or self.retractions < 0:
-            raise ValueError(f"retractions must be a count >= 0, got {self.retractions!r}")
-        if not (math.isfinite(self.retraction_distance_m) and self.retraction_distance_m >= 0):
-            raise ValueError(f"retraction_distance_m must be >= 0 [m], got {self.retraction_distance_m!r}")
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
-            raise ValueError(f"duration_s must be > 0 [s], got {self.duration_s!r}")
-        if not (math.isfinite(self.force_setpoint_n) and self.force_setpoint_n >= 0):
-            raise ValueError(f"force_setpoint_n must be >= 0 [N], got {self.force_setpoint_n!r}")
-
-
-def controller_setup(plan: EpisodePlan, base: ControllerParams,
+def controller_setup(plan: PlannedGrasp, base: ControllerParams,
                      default_force_n: float = 5.0) -> tuple[ControllerParams, Setpoints]:
-    """Parameters (the plan's gains if given and non-zero) and set-points of a plan's episode.
+    """Parameters (the scheme's gains unless all 0) and set-points (the scheme's force set-point
+    unless 0, then `default_force_n` [N]) of a plan's episode.
 
     Raises ValueError naming a bad gain or set-point.
     """
-    params = base
-    if plan.gains is not None and np.any(np.asarray(plan.gains, dtype=float)):
-        params = base.with_gains(plan.gains)
-    force = plan.force_setpoint_n if plan.force_setpoint_n > 0 else default_force_n
-    return params, Setpoints(spread_rad=float(plan.preshape_rad[0]), force_n=float(force))
+    scheme = plan.scheme
+    params = base.with_gains(scheme.gains) if any(scheme.gains) else base
+    force = scheme.force_setpoint_n if scheme.force_setpoint_n > 0 else default_force_n
+    return params, Setpoints(spread_rad=scheme.preshape_rad[0], force_n=float(force))
 
 
 @dataclass
@@ -82,7 +39,7 @@ class EpisodeLog:
 
     time_s (N,) [s]; q_rad (N, 4) [rad]; tactile_n (N, 3) raw pad forces [N]; grasp_force_n (N,)
     filtered closure force [N]; force_setpoint_n (N,) [N]; torque_nm (N, 4) [N m];
-    phase (N,) index into control.hybrid.PHASES; contact_time_s: first contact [s] or None.
+    phase (N,) index into vocabulary.CONTROLLER_PHASES; contact_time_s: first contact [s] or None.
     """
 
     time_s: np.ndarray
@@ -93,7 +50,7 @@ class EpisodeLog:
     torque_nm: np.ndarray
     phase: np.ndarray
     contact_time_s: float | None = None
-    phases: tuple[str, ...] = field(default=PHASES)
+    phases: tuple[str, ...] = field(default=CONTROLLER_PHASES)
 
     ARRAYS = ("time_s", "q_rad", "tactile_n", "grasp_force_n", "force_setpoint_n", "torque_nm", "phase")
 
@@ -112,7 +69,7 @@ class EpisodeLog:
         self.grasp_force_n[k] = controller.grasp_force_n
         self.force_setpoint_n[k] = controller.force_setpoint_n
         self.torque_nm[k] = torque_nm
-        self.phase[k] = PHASES.index(controller.phase)
+        self.phase[k] = CONTROLLER_PHASES.index(controller.phase)
 
     def truncate(self, n: int) -> None:
         """Keep the first n rows."""
@@ -133,20 +90,21 @@ class EpisodeLog:
                        contact_time_s=None if math.isnan(contact) else contact)
 
 
-def approach_object(sim, plan: EpisodePlan) -> str:
+def approach_object(sim, plan: PlannedGrasp) -> str:
     """Place the hand on the plan's approach (computed for its believed pose) until just before
     contact and, for a precision grasp, retract it `retractions` times by `retraction_distance_m`.
 
-    Returns 'ok' or the discard outcome of the placement (the node graph and the sweeps share this).
+    Returns PLACED or the discard outcome of the placement (the node graph and the sweeps share this).
     """
-    placed = sim.place_hand(plan.approach, plan.preshape_rad, believed_pose=plan.believed_pose)
-    if placed == "ok" and plan.strategy == PRECISION:
-        for _ in range(int(plan.retractions)):
-            sim.retract(plan.retraction_distance_m)
+    scheme = plan.scheme
+    placed = sim.place_hand(plan.approach, scheme.preshape_rad, believed_pose=plan.object_pose)
+    if placed == PLACED and scheme.strategy == PRECISION:
+        for _ in range(scheme.retractions):
+            sim.retract(scheme.retraction_distance_m)
     return placed
 
 
-def run_episode(sim, plan: EpisodePlan, controller: HybridController | None = None,
+def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = None,
                 params: ControllerParams | None = None, record: bool = False,
                 ) -> tuple[GraspOutcome, EpisodeLog | None]:
     """Execute `plan` on `sim` (a pbd_grasp.sim.HandSimulator, already reset to its scene).
@@ -164,12 +122,12 @@ def run_episode(sim, plan: EpisodePlan, controller: HybridController | None = No
     base = params or controller.params
     ctrl_params, setpoints = controller_setup(plan, base)
     placed = approach_object(sim, plan)
-    if placed != "ok":
+    if placed != PLACED:
         return GraspOutcome(placed, wall_time_s=time.perf_counter() - wall_start,
                             message=f"approach refused: {placed}"), None
     controller.configure(ctrl_params)
     controller.reset(setpoints)
-    n_ticks = int(round(plan.duration_s / TICK_S))
+    n_ticks = int(round(plan.scheme.duration_s / TICK_S))
     log = EpisodeLog.empty(n_ticks) if record else None
     state = sim.state()
     t_start = state.time_s
@@ -193,25 +151,3 @@ def run_episode(sim, plan: EpisodePlan, controller: HybridController | None = No
     if log is not None:
         log.contact_time_s = controller.contact_time_s
     return outcome, log
-
-
-def plan_from_msg(msg) -> EpisodePlan:
-    """EpisodePlan from a pbd_grasp_msgs/GraspPlan (read by attribute; no ROS import here); its
-    object_pose is the believed pose the approach is planned for.
-
-    Raises ValueError naming the bad field.
-    """
-    a = msg.approach
-    gains = np.asarray(msg.gains, dtype=float)
-    return EpisodePlan(
-        barrett_grasp=msg.barrett_grasp,
-        preshape_rad=np.asarray(msg.preshape, dtype=float),
-        approach=Approach(a.theta, a.phi, a.psi, a.standoff),
-        strategy=msg.strategy or POWER,
-        retractions=int(msg.retractions),
-        retraction_distance_m=float(msg.retraction_distance),
-        force_setpoint_n=float(msg.force_setpoint),
-        gains=gains if np.any(gains) else None,
-        duration_s=float(msg.duration) if msg.duration > 0 else 5.0,
-        believed_pose=TablePose(float(msg.object_pose.x), float(msg.object_pose.y), float(msg.object_pose.phi)),
-    )

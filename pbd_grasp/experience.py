@@ -22,11 +22,20 @@ from typing import Iterable
 
 import numpy as np
 
-from pbd_grasp.core_types import (BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, OUTCOMES, VARIANTS,
-                                  GraspOutcome)
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import (
+    BARRETT_GRASPS,
+    DYNAMIC,
+    FORCE_CLOSURE,
+    KINEMATIC,
+    MODES,
+    OBJECTS,
+    OUTCOMES,
+    PRECISION,
+    VARIANTS,
+    GraspOutcome,
+)
 
-MODES = ("kinematic", "dynamic")
 LEARN = "learn"
 POSITION_ERROR = "position_error"
 
@@ -42,7 +51,7 @@ CREATE TABLE IF NOT EXISTS attempts (
     variant TEXT NOT NULL,
     grasp TEXT NOT NULL,              -- Barrett grasp
     strategy TEXT NOT NULL,           -- power | precision
-    mode TEXT NOT NULL CHECK (mode IN ('kinematic', 'dynamic')),
+    mode TEXT NOT NULL CHECK (mode IN ('{KINEMATIC}', '{DYNAMIC}')),
     theta_rad REAL NOT NULL, phi_rad REAL NOT NULL, psi_rad REAL NOT NULL, standoff_m REAL NOT NULL,
     retraction_m REAL NOT NULL,       -- total retraction after contact (0 for power grasps)
     object_x_m REAL NOT NULL, object_y_m REAL NOT NULL, object_phi_rad REAL NOT NULL,  -- true pose
@@ -112,7 +121,7 @@ def outcome_row(outcome: GraspOutcome, strategy: str) -> dict:
                     "bodies": list(c.bodies), "normal_force_n": np.asarray(c.normal_force_n).tolist()}
     eps, vol = _finite(outcome.epsilon_l1), _finite(outcome.volume_l1)
     return {"outcome": outcome.outcome, "epsilon_l1": eps, "volume_l1": vol,
-            "quality": vol if strategy == "precision" else eps,
+            "quality": vol if strategy == PRECISION else eps,
             "grasp_force_n": _finite(outcome.grasp_force_n),
             "final_q_rad": json.dumps(np.asarray(outcome.final_q_rad, dtype=float).tolist()),
             "contacts": json.dumps(contacts), "n_contacts": len(contacts["mu"]),
@@ -232,7 +241,7 @@ def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: s
     return {"theta": row["theta_rad"], "phi": row["phi_rad"], "psi": row["psi_rad"],
             "standoff": row["standoff_m"], "retraction": row["retraction_m"],
             "quality": row["quality"],
-            "quality_measure": "volume_l1" if row["strategy"] == "precision" else "epsilon_l1",
+            "quality_measure": "volume_l1" if row["strategy"] == PRECISION else "epsilon_l1",
             "robustness": rob, "score": row["quality"] * (rob if ranking != "quality" else 1.0),
             "ranking": ranking, "variant": row["variant"], "mode": row["mode"],
             "outcome": row["outcome"], "source_id": row["id"]}

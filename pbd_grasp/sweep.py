@@ -23,14 +23,25 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Iterable, Sequence
 
-import numpy as np
 from tqdm import tqdm
 
 from pbd_grasp import experience
-from pbd_grasp.core_types import (BARRETT_GRASPS, OBJECTS, POWER, PRECISION, SIMULATION_ERROR,
-                                  VARIANTS, Approach, GraspOutcome, ObjectPlacement, TablePose)
-
-KINEMATIC, DYNAMIC = experience.MODES
+from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
+from pbd_grasp.vocabulary import (
+    DYNAMIC,
+    KINEMATIC,
+    MODES,
+    OBJECTS,
+    PLACED,
+    PRECISION,
+    SIMULATION_ERROR,
+    VARIANTS,
+    Approach,
+    GraspOutcome,
+    ObjectPlacement,
+    TablePose,
+    require,
+)
 
 
 def job_seed(sweep_seed: int, *parts) -> int:
@@ -39,63 +50,16 @@ def job_seed(sweep_seed: int, *parts) -> int:
     return int.from_bytes(hashlib.sha256(text).digest()[:8], "little") >> 1
 
 
-@dataclass(frozen=True)
-class GraspSpec:
-    """How a Barrett grasp is executed (config/grasp_mapping.yaml, `barrett_schemes`).
-
-    preshape_rad: (4,) spread, f1, f2, f3 start angles [rad]; force_n: grasp-force set-point [N];
-    gains: (4,) diagonal of the controller's D; retraction_step_m: precision retraction d [m];
-    n_retractions: how many times d is retracted; duration_s: dynamic grasp duration [s].
-    """
-
-    barrett_grasp: str
-    strategy: str
-    preshape_rad: tuple[float, float, float, float]
-    force_n: float
-    gains: tuple[float, float, float, float]
-    retraction_step_m: float
-    n_retractions: int
-    duration_s: float
-
-    def __post_init__(self) -> None:
-        if self.barrett_grasp not in BARRETT_GRASPS:
-            raise ValueError(f"unknown Barrett grasp {self.barrett_grasp!r}; expected one of "
-                             f"{BARRETT_GRASPS}")
-        if self.strategy not in (POWER, PRECISION):
-            raise ValueError(f"strategy must be {POWER!r} or {PRECISION!r}, got {self.strategy!r}")
-        for name in ("preshape_rad", "gains"):
-            value = tuple(float(v) for v in getattr(self, name))
-            if len(value) != 4:
-                raise ValueError(f"{name} must have 4 values (spread, f1, f2, f3), got {value!r}")
-            object.__setattr__(self, name, value)
-
-
-def grasp_spec(barrett_grasp: str, mapping_path: str | Path | None = None) -> GraspSpec:
-    """The execution scheme of a Barrett grasp from the `barrett_schemes` of the grasp mapping."""
-    import yaml
-
-    from pbd_grasp.resources import config_path
-
-    path = Path(mapping_path) if mapping_path else config_path("grasp_mapping")
-    with open(path, encoding="utf-8") as stream:
-        schemes = (yaml.safe_load(stream) or {}).get("barrett_schemes") or {}
-    if barrett_grasp not in schemes:
-        raise ValueError(f"{path}: barrett_schemes has no {barrett_grasp!r} "
-                         f"(has {sorted(schemes)}); Barrett grasps are {BARRETT_GRASPS}")
-    e = schemes[barrett_grasp]
-    try:
-        return GraspSpec(barrett_grasp, e["strategy"], e["preshape_rad"], float(e["force_setpoint_n"]),
-                         e["gains"], float(e["retraction_distance_m"]), int(e["retractions"]),
-                         float(e["duration_s"]))
-    except KeyError as exc:
-        raise ValueError(f"{path}: barrett_schemes.{barrett_grasp} lacks {exc}") from exc
+def barrett_scheme(barrett_grasp: str, mapping_path: str | Path | None = None) -> GraspScheme:
+    """The execution scheme of a Barrett grasp from the grasp mapping (config/grasp_mapping.yaml)."""
+    return GraspMapping.load(mapping_path).barrett_scheme(barrett_grasp)
 
 
 @dataclass(frozen=True)
 class GraspJob:
     """One approach to test (the unit of work of a sweep).
 
-    spec: how the Barrett grasp is executed; retractions_m: total retraction after contact [m] of
+    scheme: how the Barrett grasp is executed; retractions_m: total retraction after contact [m] of
     each attempt (one database row each; () = one attempt without retraction); object_pose: true
     pose on the table; error: believed pose minus true pose (x [m], y [m], phi [rad]), the pose error
     the hand plans with; purpose: 'learn' or an experiment name; source_id: the learned row an
@@ -106,7 +70,7 @@ class GraspJob:
     variant: str
     mode: str
     approach: Approach
-    spec: GraspSpec
+    scheme: GraspScheme
     retractions_m: tuple[float, ...] = ()
     object_pose: TablePose = TablePose(0.0, 0.0, 0.0)
     error: TablePose = TablePose(0.0, 0.0, 0.0)
@@ -116,11 +80,9 @@ class GraspJob:
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
-        checks = ((self.object_name, OBJECTS, "object"), (self.variant, VARIANTS, "variant"),
-                  (self.mode, experience.MODES, "mode"))
-        for value, allowed, what in checks:
-            if value not in allowed:
-                raise ValueError(f"unknown {what} {value!r}; expected one of {allowed}")
+        require(self.object_name, OBJECTS, "object")
+        require(self.variant, VARIANTS, "variant")
+        require(self.mode, MODES, "mode")
         retractions = tuple(float(v) for v in self.retractions_m)
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
@@ -150,21 +112,17 @@ def _controller():
     """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
     episode by pbd_grasp.execution)."""
     from pbd_grasp.control import ControllerParams, HybridController
-    from pbd_grasp.params import load_node_params
+    from pbd_grasp.parameters import load_node_params
 
     return HybridController(ControllerParams.from_dict(load_node_params("hybrid_controller")))
 
 
 def _dynamic(sim, job: GraspJob, retraction_m: float) -> GraspOutcome:
     """One dynamic episode (pbd_grasp.execution): place, retract, control for duration_s, evaluate."""
-    from pbd_grasp.execution import EpisodePlan, run_episode
+    from pbd_grasp.execution import run_episode
 
-    s = job.spec
-    plan = EpisodePlan(s.barrett_grasp, np.array(s.preshape_rad), job.approach, s.strategy,
-                       retractions=1 if retraction_m > 0 else 0, retraction_distance_m=retraction_m,
-                       force_setpoint_n=s.force_n, gains=np.array(s.gains), duration_s=s.duration_s,
-                       believed_pose=job.believed_pose())
-    return run_episode(sim, plan, controller=_controller())[0]
+    plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
+    return run_episode(sim, plan.with_retraction(retraction_m), controller=_controller())[0]
 
 
 def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
@@ -183,8 +141,8 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
         return results
     start = time.perf_counter()
     sim.reset(scene, job.variant, job.object_name)
-    placed = sim.place_hand(job.approach, job.spec.preshape_rad, job.believed_pose())
-    if placed != "ok":
+    placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose())
+    if placed != PLACED:
         wall = time.perf_counter() - start
         return [(r, GraspOutcome(outcome=placed, wall_time_s=wall))
                 for r in job.retractions_m or (0.0,)]
@@ -193,7 +151,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
         if retraction_m > retracted:
             sim.retract(retraction_m - retracted)
             retracted = retraction_m
-        outcome = sim.kinematic_close(job.spec.preshape_rad)
+        outcome = sim.kinematic_close(job.scheme.preshape_rad)
         outcome.wall_time_s = time.perf_counter() - start
         start = time.perf_counter()
         results.append((retraction_m, outcome))
@@ -210,7 +168,7 @@ def run_job(job: GraspJob) -> list[dict]:
     except Exception as exc:  # noqa: BLE001 - recorded, see docstring
         attempts = [(r, GraspOutcome(outcome=SIMULATION_ERROR, message=f"{type(exc).__name__}: {exc}"))
                     for r in (job.retractions_m or (0.0,))]
-    a, p, e, s = job.approach, job.object_pose, job.error, job.spec
+    a, p, e, s = job.approach, job.object_pose, job.error, job.scheme
     rows = []
     for index, (retraction_m, outcome) in enumerate(attempts):
         row = {"job_key": job.key, "attempt": index, "purpose": job.purpose,
@@ -324,15 +282,15 @@ def run_sweep(jobs: Sequence[GraspJob], db_path: str | Path, workers: int = 2,
                        time.perf_counter() - start)
 
 
-def learn_retractions(spec: GraspSpec, mode: str, dynamic_steps: int) -> tuple[float, ...]:
+def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tuple[float, ...]:
     """Attempts per approach [m]: kinematic precision grasps try every k * d, k = 1..n_retractions
     (the paper's six retractions, x6 attempts); dynamic precision grasps run one episode retracted by
     dynamic_steps * d; power grasps do not retract."""
     from pbd_grasp.approaches import retraction_distances
 
-    if spec.strategy != PRECISION or spec.n_retractions == 0:
+    if scheme.strategy != PRECISION or scheme.retractions == 0:
         return ()
-    steps = retraction_distances(spec.retraction_step_m, spec.n_retractions)
+    steps = retraction_distances(scheme.retraction_distance_m, scheme.retractions)
     return tuple(steps) if mode == KINEMATIC else (float(steps[dynamic_steps - 1]),)
 
 
@@ -343,9 +301,9 @@ def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
     another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used)."""
-    spec = grasp_spec(grasp, mapping_path)
-    retractions = learn_retractions(spec, mode, int(settings["dynamic_retraction_steps"]))
+    scheme = barrett_scheme(grasp, mapping_path)
+    retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
-    return [GraspJob(object_name, variant, mode, a, spec, retractions, pose,
+    return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
                      seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a))
             for a in approaches]

@@ -15,14 +15,13 @@ import time
 
 import numpy as np
 import rclpy
+from pbd_grasp_msgs.msg import GraspPlan
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-from pbd_grasp.qos import CAMERA, LOCKSTEP
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float64
 
-from pbd_grasp_msgs.msg import GraspPlan
+from pbd_grasp.ros.qos import CAMERA, LOCKSTEP
 
 RELIABLE = ReliabilityPolicy.RELIABLE
 

@@ -2,7 +2,8 @@
 
 Every test session gets its own random ROS_DOMAIN_ID, localhost-only discovery and a ROS_LOG_DIR
 under the session's temp dir, so runs never cross-talk. `launch_node` starts real node executables
-as OS processes and always stops them, also when the test fails.
+as OS processes and always stops them, also when the test fails; `graph` is the test's GraphClient
+(pbd_grasp.graph.client) watching those processes, `rclpy_node` its node.
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
                       str(Path(__file__).resolve().parent.parent / "config" / "fastdds.xml"))
 
-from pbd_grasp.launching import Launcher, wait_for_services, wait_for_topics
+from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.processes import Launcher, ProcessWatch
 
 _DOMAIN_ID = random.Random().randint(30, 200)
 
@@ -48,22 +50,6 @@ def ros_env(tmp_path_factory):
 
 
 @pytest.fixture
-def rclpy_node(ros_env):
-    """An rclpy context and node in the test process (for probing the graph, publishing, calling)."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node(f"test_probe_{os.getpid()}", context=context)
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-
-
-@pytest.fixture
 def launcher(tmp_path):
     """A Launcher whose processes are all stopped when the test ends."""
     with Launcher(tmp_path / "node_logs") as launch:
@@ -71,26 +57,26 @@ def launcher(tmp_path):
 
 
 @pytest.fixture
-def launch_node(launcher, rclpy_node):
+def graph(ros_env, launcher):
+    """The test's GraphClient: its own rclpy context and node; waits fail fast when a node dies."""
+    with GraphClient("test_probe", watch=ProcessWatch(launcher)) as client:
+        yield client
+
+
+@pytest.fixture
+def rclpy_node(graph):
+    """The graph client's rclpy node (for publishing, subscribing, calling from the test)."""
+    return graph.node
+
+
+@pytest.fixture
+def launch_node(launcher, graph):
     """start(node, params=None, topics=(), services=(), timeout_s=30) -> NodeProcess, waiting for the graph."""
 
     def start(node, params=None, topics=(), services=(), timeout_s=30.0, **kwargs):
         process = launcher.start(node, params, **kwargs)
-        wait_for_topics(rclpy_node, topics, timeout_s, launcher)
-        wait_for_services(rclpy_node, services, timeout_s, launcher)
+        graph.wait_for_topics(topics, timeout_s)
+        graph.wait_for_services(services, timeout_s)
         return process
 
     return start
-
-
-# Tests whose processes talk over DDS on loopback. Under CPU starvation Fast DDS can still drop or
-# delay a sample or a discovery message now and then (seen only with the machine oversubscribed);
-# such a test gets one more try. A real defect fails both tries.
-GRAPH_FIXTURES = {"launcher", "launch_node", "rclpy_node", "demo_run"}
-GRAPH_MODULES = {"test_demo", "test_recorder", "test_player"}
-
-
-def pytest_collection_modifyitems(items):
-    for item in items:
-        if GRAPH_FIXTURES & set(item.fixturenames) or item.module.__name__ in GRAPH_MODULES:
-            item.add_marker(pytest.mark.flaky(reruns=1))

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import importlib
-import pkgutil
 
 from rosidl_parser.definition import (
     AbstractNestedType,

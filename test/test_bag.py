@@ -13,7 +13,13 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from pbd_grasp.bag import (
-    BagError, BagReader, BagWriter, MetadataError, TopicFilter, TopicInfo, recover,
+    BagError,
+    BagReader,
+    BagWriter,
+    MetadataError,
+    TopicFilter,
+    TopicInfo,
+    recover,
 )
 from pbd_grasp.bag.definitions import DefinitionNotFound, full_definition, type_hash
 
@@ -26,7 +32,8 @@ def test_round_trip_read_by_rosbags_with_split_and_custom_types(tmp_path):
     write_sample(bag_dir, max_bag_size=20_000, chunk_size=20_000)
     files = sorted(bag_dir.glob("*.mcap"))
     assert len(files) >= 3, "max_bag_size must split the bag"
-    assert all(f.stat().st_size < 20_000 + 20_000 for f in files[:-1]), "a file may exceed the limit by one chunk at most"
+    assert all(f.stat().st_size < 20_000 + 20_000 for f in files[:-1]), \
+        "a file may exceed the limit by one chunk at most"
 
     with AnyReader([bag_dir]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
@@ -154,7 +161,8 @@ def test_recover_keeps_every_intact_chunk(tmp_path):
     assert "b_0.mcap" in report.damaged and (tmp_path / "b" / "b_0.mcap.damaged").is_file()
     with AnyReader([tmp_path / "b"]) as reader:
         conns = [c for c in reader.connections if c.topic == "/hand/joint_states"]
-        positions = [int(reader.deserialize(raw, c.msgtype).position[0]) for c, _, raw in reader.messages(connections=conns)]
+        positions = [int(reader.deserialize(raw, c.msgtype).position[0])
+                     for c, _, raw in reader.messages(connections=conns)]
     expected = (last_kept_ns - T0) // 1_000_000 + 1
     assert positions == list(range(expected)), "recovered: exactly the messages of the intact chunks"
     assert report.topic_counts["/hand/joint_states"] == expected < N_JOINT

@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 from pbd_grasp.control import ControllerParams
-from pbd_grasp.core_types import DISCARDED_REACH, FORCE_CLOSURE, Approach, ObjectPlacement, TablePose
-from pbd_grasp.execution import EpisodeLog, EpisodePlan, run_episode
-from pbd_grasp.params import load_node_params
+from pbd_grasp.execution import EpisodeLog, run_episode
+from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.parameters import load_node_params
 from pbd_grasp.plots import plot_episode
 from pbd_grasp.sim.simulator import HandSimulator
+from pbd_grasp.vocabulary import DISCARDED_REACH, FORCE_CLOSURE, Approach, ObjectPlacement, TablePose
 
 SIDE = Approach(math.pi / 2, 0.0, 0.0)  # from the side, fingers across the box's 6 cm depth
 ABOVE = Approach(0.0, 0.0, 0.0)
@@ -24,9 +25,13 @@ def simulator(name="rice_box"):
     return HandSimulator([ObjectPlacement(name, TablePose(0.0, 0.0))])
 
 
+def plan(barrett_grasp, approach, strategy="power", **scheme):
+    """A PlannedGrasp on the rice box (true pose) from the open hand."""
+    return PlannedGrasp(GraspScheme(barrett_grasp, strategy, (0.0, 0.0, 0.0, 0.0), **scheme), "rice_box", approach)
+
+
 def test_rice_box_wrap_reaches_force_closure_and_holds_the_set_point(params, tmp_path):
-    plan = EpisodePlan("wrap", np.zeros(4), SIDE, duration_s=5.0)
-    outcome, log = run_episode(simulator(), plan, params=params, record=True)
+    outcome, log = run_episode(simulator(), plan("wrap", SIDE, duration_s=5.0), params=params, record=True)
     assert outcome.outcome == FORCE_CLOSURE and outcome.epsilon_l1 > 0.05
     assert outcome.sim_time_s == pytest.approx(5.0, abs=0.002)
     after_3s = log.grasp_force_n[log.time_s - log.time_s[0] >= 3.0]
@@ -49,11 +54,11 @@ def test_rice_box_wrap_reaches_force_closure_and_holds_the_set_point(params, tmp
 
 def test_precision_strategy_retracts_before_closing(params):
     sim = simulator()
-    plan = EpisodePlan("two_finger_thumb", np.zeros(4), ABOVE, "precision", retractions=2,
-                       retraction_distance_m=0.01, duration_s=2.0)
+    precision = plan("two_finger_thumb", ABOVE, "precision", retractions=2, retraction_distance_m=0.01,
+                     duration_s=2.0)
     reference = simulator()
     reference.place_hand(ABOVE, np.zeros(4))
-    outcome, _ = run_episode(sim, plan, params=params)
+    outcome, _ = run_episode(sim, precision, params=params)
     moved = sim.palm_pose()[0] - reference.palm_pose()[0]
     assert moved[2] == pytest.approx(0.02, abs=1e-6)  # 2 x 10 mm back up along the approach
     assert outcome.outcome == FORCE_CLOSURE
@@ -61,8 +66,7 @@ def test_precision_strategy_retracts_before_closing(params):
 
 def test_refused_approach_is_reported_without_control(params):
     far = Approach(math.pi / 2, math.pi / 2, 0.0, standoff=2.0)  # beyond the arm's reach
-    plan = EpisodePlan("wrap", np.zeros(4), far)
-    outcome, log = run_episode(simulator(), plan, params=params, record=True)
+    outcome, log = run_episode(simulator(), plan("wrap", far), params=params, record=True)
     assert outcome.outcome == DISCARDED_REACH and log is None and outcome.sim_time_s == 0.0
 
 
@@ -72,9 +76,28 @@ def test_refused_approach_is_reported_without_control(params):
     (dict(strategy="hope"), "strategy"),
     (dict(retractions=-1), "retractions"),
     (dict(duration_s=0.0), "duration_s"),
+    (dict(duration_s=1e9), "duration_s"),
+    (dict(duration_s=float("nan")), "duration_s"),
+    (dict(gains=[1.0, float("nan"), 0.5, 0.5]), "gains"),
+    (dict(gains=[1.0, -1.0, 0.5, 0.5]), "gains"),
+    (dict(force_setpoint_n=-5.0), "force_setpoint_n"),
 ])
-def test_bad_plans_are_refused_naming_the_field(kwargs, name):
-    values = dict(barrett_grasp="wrap", preshape_rad=np.zeros(4), approach=SIDE)
+def test_bad_schemes_are_refused_naming_the_field(kwargs, name):
+    values = dict(barrett_grasp="wrap", strategy="power", preshape_rad=(0.0, 0.0, 0.0, 0.0))
     values.update(kwargs)
     with pytest.raises(ValueError, match=name):
-        EpisodePlan(**values)
+        GraspScheme(**values)
+
+
+@pytest.mark.parametrize("approach, name", [
+    (Approach(float("nan"), 0.0, 0.0), "theta"),
+    (Approach(0.0, 0.0, float("inf")), "psi"),
+    (Approach(0.0, 1e300, 0.0), "phi"),
+    (Approach(0.0, 0.0, 0.0, standoff=-0.1), "standoff"),
+])
+def test_bad_approaches_are_refused_naming_the_field(approach, name):
+    scheme = GraspScheme("wrap", "power", (0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match=name):
+        PlannedGrasp(scheme, "rice_box", approach)
+    with pytest.raises(ValueError, match=name):
+        simulator().place_hand(approach, np.zeros(4))

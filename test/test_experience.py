@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pbd_grasp import experience as X
-from pbd_grasp.core_types import (DISCARDED_TABLE, FAILED, FORCE_CLOSURE, Contacts, GraspOutcome)
+from pbd_grasp.vocabulary import DISCARDED_TABLE, FAILED, FORCE_CLOSURE, Contacts, GraspOutcome
 
 
 def row(key, theta, outcome, eps=0.0, vol=0.0, strategy="power", grasp="wrap", purpose=X.LEARN,

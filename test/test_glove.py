@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import TablePose
 from pbd_grasp.glove.demonstration import generate_demonstration, rest_samples
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES, N_SENSORS
+from pbd_grasp.vocabulary import TablePose
 
 A, B = TablePose(0.10, -0.05, 0.3), TablePose(-0.12, 0.15, 1.0)
 VAR = Variability.default()

@@ -1,11 +1,11 @@
 """Live two-process run: glove -> grasp_classifier recognizes a demonstration started on demand."""
 import time
 
-from rclpy.executors import SingleThreadedExecutor
-
-from pbd_grasp.qos import EVENTS, LATCHED
 from pbd_grasp_msgs.msg import HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import StartDemonstration
+from rclpy.executors import SingleThreadedExecutor
+
+from pbd_grasp.ros.qos import EVENTS, LATCHED
 
 
 def spin_until(executor, done, timeout_s, what, launcher):

@@ -4,15 +4,15 @@ import math
 import time
 
 from geometry_msgs.msg import PoseStamped
+from pbd_grasp_msgs.msg import HumanGrasp
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.core_types import TablePose
 from pbd_grasp.glove.demonstration import generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import SENSOR_NAMES
-from pbd_grasp.qos import LATCHED, STREAM
-from pbd_grasp_msgs.msg import HumanGrasp
+from pbd_grasp.ros.qos import LATCHED, STREAM
+from pbd_grasp.vocabulary import TablePose
 
 
 def stamp(msg, t_s):

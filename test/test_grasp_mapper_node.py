@@ -3,11 +3,11 @@ the same plan, and a bad request is refused with the reason while the node keeps
 import math
 import time
 
-from rclpy.executors import SingleThreadedExecutor
-
-from pbd_grasp.qos import EVENTS, LATCHED
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan, HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import PlanGrasp
+from rclpy.executors import SingleThreadedExecutor
+
+from pbd_grasp.ros.qos import EVENTS, LATCHED
 
 
 def spin_until(executor, done, timeout_s):

@@ -3,13 +3,13 @@ import math
 import time
 
 import pytest
+from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
+from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.nodes.lockstep import FastLane
-from pbd_grasp.qos import EVENTS, LATCHED, LOCKSTEP
-from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
-from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
+from pbd_grasp.ros.lockstep_io import FastLane
+from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP
 
 PARAMS = {"camera_rate_hz": 0.0, "object_names": ["orange"], "object_poses": [0.0, 0.0, 0.0],
           "tick_timeout_s": 5.0}  # long: this test answers every tick itself

@@ -4,10 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from pbd_grasp.bench.loop import LockstepPeer
-from pbd_grasp.launching import NodeDied
+from pbd_grasp.graph.loop_peer import LockstepPeer
+from pbd_grasp.graph.processes import NodeDied
 
-JOINTS = ["spread", "f1_proximal", "f1_distal", "f2_proximal", "f2_distal", "f3_proximal", "f3_distal"]
 Q = (0.1, 0.4, 0.6, 0.5)  # spread, f1, f2, f3 proximal [rad]
 NO_TOUCH = (0.0, 0.0, 0.0)
 PARAMS = {"gains": [2.0, 0.05, 0.5, 0.5], "close_force_n": 3.0, "torque_limit_nm": [10.0] * 4,
@@ -15,13 +14,13 @@ PARAMS = {"gains": [2.0, 0.05, 0.5, 0.5], "close_force_n": 3.0, "torque_limit_nm
 
 
 def positions(q):
-    """JointState positions (JOINTS order) of q = (spread, f1, f2, f3) proximal [rad]."""
+    """JointState positions (vocabulary.JOINT_NAMES order) of q = (spread, f1, f2, f3) proximal [rad]."""
     return [q[0], q[1], q[1] / 3, q[2], q[2] / 3, q[3], q[3] / 3]
 
 
 @pytest.fixture
-def peer(rclpy_node):
-    peer = LockstepPeer(rclpy_node, JOINTS)
+def peer(graph):
+    peer = LockstepPeer(graph)
     peer.keep_commands = True
     return peer
 
@@ -49,15 +48,18 @@ def test_answers_every_tick_rejects_nan_and_trips_the_watchdog(launch_node, laun
     delay = received[21] - received[19]
     assert 0.2 - 0.01 <= delay < 0.2 + 0.15, f"watchdog after {delay:.3f} s"
     np.testing.assert_allclose(safe.effort, [0.4, 0.175, -0.025, 0.15])  # hold = last command
-    peer.spin_until(lambda: peer.status[-1].phase == "watchdog" and peer.status[-1].watchdog_trips == 1
-                    and peer.status[-1].rejected_inputs == 1)
+    peer.client.spin_until(lambda: peer.status[-1].phase == "watchdog" and peer.status[-1].watchdog_trips == 1
+                           and peer.status[-1].rejected_inputs == 1, 10.0, "the watchdog's status")
     assert controller.alive
     assert launcher.stop(controller) == 0  # Ctrl-C is a normal exit
 
 
 @pytest.mark.parametrize("params, message", [
-    ({"gains": [1.0, -0.1, 0.5, 0.5]}, "gains must be >= 0"),
-    ({"spin_s": 0.5}, "spin_s must be within [0, 0.01] s"),
+    ({"gains": [1.0, -0.1, 0.5, 0.5]}, "parameter 'gains' must be >= 0, got -0.1"),
+    ({"spin_s": 0.5}, "parameter 'spin_s' must be <= 0.01, got 0.5"),
+    ({"spin_s": 1}, "parameter 'spin_s' is a double: write 1.0, got the integer 1"),
+    ({"watchdog_action": "panic"}, "parameter 'watchdog_action' must be one of ['hold', 'open'], got 'panic'"),
+    ({"transform": [1.0] * 16}, "transform is singular"),
 ])
 def test_invalid_parameters_are_refused_at_start_naming_the_parameter(launch_node, params, message):
     with pytest.raises(NodeDied) as died:
@@ -88,6 +90,6 @@ def test_two_processes_grasp_the_rice_box_to_force_closure(tmp_path):
     assert result["sim_time_s"] == pytest.approx(5.0, abs=0.002)
     controller = result["controller"]
     assert controller["ticks"] == 5000 and controller["settled"] and not controller["failed"]
-    low, high = controller["force_after_3s_n"]
+    low, high = controller["pad_force_after_3s_n"]
     assert 4.5 <= low <= high <= 5.5  # within 10 % of the 5 N set-point after 3 s
     assert (tmp_path / "fig7.png").stat().st_size > 10_000

@@ -2,15 +2,11 @@
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
-import rclpy
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
 from interface_values import equal, filled, interface_types
-from pbd_grasp.launching import wait_for_services, wait_for_topics
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 HERE = Path(__file__).parent
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -26,12 +22,12 @@ def test_package_defines_the_cells_interfaces():
 
 
 @pytest.fixture
-def echo_process(rclpy_node, tmp_path):
+def echo_process(graph, tmp_path):
     log = open(tmp_path / "echo.log", "wb")
     process = subprocess.Popen([sys.executable, str(HERE / "interface_echo.py")], stdout=log,
                                stderr=subprocess.STDOUT, env=dict(os.environ))
     try:
-        wait_for_services(rclpy_node, [f"/roundtrip/{s.__name__}" for s in SERVICES], timeout_s=30)
+        graph.wait_for_services([f"/roundtrip/{s.__name__}" for s in SERVICES], timeout_s=30)
         yield process
     finally:
         process.terminate()
@@ -41,18 +37,15 @@ def echo_process(rclpy_node, tmp_path):
 
 
 
-def test_every_type_round_trips_between_processes(rclpy_node, echo_process):
-    from rclpy.executors import SingleThreadedExecutor
-
-    executor = SingleThreadedExecutor(context=rclpy_node.context)
-    executor.add_node(rclpy_node)
+def test_every_type_round_trips_between_processes(graph, echo_process):
+    rclpy_node = graph.node
     received = {}
     publishers = []
     for index, cls in enumerate(MESSAGES):
         rclpy_node.create_subscription(cls, f"/roundtrip/{cls.__name__}/out",
                                        lambda msg, name=cls.__name__: received.setdefault(name, msg), QOS)
         publishers.append((cls, rclpy_node.create_publisher(cls, f"/roundtrip/{cls.__name__}/in", QOS), index))
-    wait_for_topics(rclpy_node, [f"/roundtrip/{cls.__name__}/out" for cls in MESSAGES], timeout_s=30)
+    graph.wait_for_topics([f"/roundtrip/{cls.__name__}/out" for cls in MESSAGES], timeout_s=30)
     for cls, publisher, index in publishers:
         publisher.publish(filled(cls, 10 + index))
 
@@ -62,11 +55,8 @@ def test_every_type_round_trips_between_processes(rclpy_node, echo_process):
         assert client.wait_for_service(timeout_sec=10)
         responses[srv.__name__] = client.call_async(filled(srv.Request, 2))
 
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (
-        len(received) < len(MESSAGES) or not all(f.done() for f in responses.values())
-    ):
-        executor.spin_once(timeout_sec=0.05)
+    graph.spin_until(lambda: len(received) == len(MESSAGES) and all(f.done() for f in responses.values()), 30.0,
+                     "every round trip")
 
     assert sorted(received) == sorted(cls.__name__ for cls in MESSAGES)
     for cls, _, index in publishers:

@@ -6,21 +6,21 @@ import pytest
 import yaml
 
 from pbd_grasp import experience
-from pbd_grasp.core_types import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, GraspOutcome, TablePose
 from pbd_grasp.glove.hand_model import GRASP_TYPES
+from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.mapping import GraspMapping, experience_lookup
-from pbd_grasp.recognition.classifier import GraspClassifier
 from pbd_grasp.resources import config_path
+from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, GraspOutcome, TablePose
 
 POSE = TablePose(0.05, -0.02, 0.4)
-# FACTS.md section 1: Cutkosky number -> (Barrett grasp, strategy)
+# docs/facts.md section 1: Cutkosky number -> (Barrett grasp, strategy)
 EXPECTED = {1: ("wrap", "power"), 2: ("wrap", "power"), 3: ("wrap", "power"), 4: ("wrap", "power"),
             6: ("two_finger_thumb", "precision"), 9: ("two_finger_thumb", "precision"),
             11: ("precision_disc", "power"), 12: ("precision_disc", "precision"),
             13: ("precision_disc", "precision"), 14: ("precision_disc", "precision")}
 
 
-def test_every_human_grasp_maps_as_facts_section_1_says():
+def test_every_human_grasp_maps_as_the_documented_table_says():
     mapping = GraspMapping.load()
     for name, number in GRASP_TYPES.items():
         s = mapping.scheme(name)
@@ -81,9 +81,9 @@ def test_a_precision_plan_retracts_as_far_as_the_learned_grasp(tmp_path):
     d = mapping.scheme("thumb_index_finger").retraction_distance_m
     plan = mapping.plan("thumb_index_finger", "bottle", POSE, experience_lookup(db))
     assert plan.approach_source == "experience_db"
-    assert plan.retractions * d == pytest.approx(0.03)
+    assert plan.scheme.retractions * d == pytest.approx(0.03)
     default = mapping.plan("thumb_index_finger", "bottle", POSE)
-    assert default.retractions == mapping.scheme("thumb_index_finger").retractions
+    assert default.scheme.retractions == mapping.scheme("thumb_index_finger").retractions
 
 
 def test_unknown_grasp_object_or_number_is_named():

@@ -3,9 +3,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import OBJECTS, VARIANTS, Approach, ObjectPlacement, TablePose
 from pbd_grasp.resources import share_path
 from pbd_grasp.sim import HandSimulator
+from pbd_grasp.vocabulary import OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose
 
 LAYOUT = {"rice_box": (-0.25, 0.12, 0.3), "zip_disc_box": (0.05, 0.25, -0.4), "mug": (0.28, 0.15, 1.2),
           "bottle": (0.0, -0.1, 0.0), "orange": (0.30, -0.15, 0.0)}
@@ -17,7 +17,7 @@ ALL = [ObjectPlacement(n, TablePose(*p)) for n, p in LAYOUT.items()]
 def test_scene_steps_one_second_of_random_torques_without_warnings(target, variant):
     sim = HandSimulator(ALL, variant, target)
     placed = sim.place_hand(Approach(0.0, 0.0, 0.0, 0.3), np.zeros(4))
-    assert placed == "ok"
+    assert placed == PLACED
     rng = np.random.default_rng(OBJECTS.index(target))
     limits = np.array([1.0, 1.5, 1.5, 1.5])
     for _ in range(1000):
@@ -52,7 +52,7 @@ def test_distal_follows_one_third_of_proximal_while_free():
 def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
     # The open hand from the side onto the rice box's wide face: the proximal links land on the face.
     sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
-    assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == "ok"
+    assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
     history = [sim.step(np.array([0.0, 0.3, 0.3, 0.3])).joint_positions_rad for _ in range(1500)]
     q_mid, q_end = history[700], history[-1]
     past = q_end[[2, 4, 6]] - q_end[[1, 3, 5]] / 3

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import ObjectPlacement, TablePose
+from pbd_grasp.vocabulary import ObjectPlacement, TablePose
 
 pytest.importorskip("pbd_grasp_msgs.msg")
 
@@ -39,12 +39,13 @@ def _call(executor, client, request, timeout_s: float = 20.0):
 
 
 def test_before_after_gives_the_moved_object_and_bad_images_are_survived(launch_node, rclpy_node):
-    from pbd_grasp.qos import EVENTS, STREAM
-    from pbd_grasp.vision.scenes import SceneRenderer
     from pbd_grasp_msgs.msg import DemonstrationEvent
     from pbd_grasp_msgs.srv import RecognizeObjects
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import Image
+
+    from pbd_grasp.ros.qos import EVENTS, STREAM
+    from pbd_grasp.vision.scenes import SceneRenderer
 
     process = launch_node("object_recognizer", services=["/object_recognizer/recognize"])
     renderer = SceneRenderer()

@@ -11,12 +11,11 @@ import time
 from pathlib import Path
 
 import pytest
+from pbd_grasp_msgs.msg import GraspPlan
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
-
-from pbd_grasp_msgs.msg import GraspPlan
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bag_samples import T0, chunk_offsets, write_sample  # noqa: E402

@@ -2,15 +2,20 @@
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import OBJECTS, TablePose
 from pbd_grasp.glove.demonstration import generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES, SENSOR_NAMES
-from pbd_grasp.recognition.classifier import GraspClassifier
-from pbd_grasp.recognition.features import glove_vector
-from pbd_grasp.recognition.segmentation import GraspSegmenter, SegmenterConfig
-from pbd_grasp.recognition.training import (TEST_DEMONSTRATOR_START, build_dataset, fit,
-                                            plan_demonstrations, segment_stream)
+from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+from pbd_grasp.grasp_recognition.features import glove_vector
+from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
+from pbd_grasp.grasp_recognition.training import (
+    TEST_DEMONSTRATOR_START,
+    build_dataset,
+    fit,
+    plan_demonstrations,
+    segment_stream,
+)
+from pbd_grasp.vocabulary import OBJECTS, TablePose
 
 VAR, CFG = Variability.default(), SegmenterConfig.default()
 A, B = TablePose(0.10, -0.05, 0.3), TablePose(-0.12, 0.15, 1.0)

@@ -85,7 +85,8 @@ def test_sigkilled_recording_is_recovered_up_to_the_last_chunk(tmp_path, launche
 
 def test_record_verb_takes_ros2_bag_options_and_stops_on_ctrl_c(tmp_path):
     bag = tmp_path / "cli_bag"
-    record = subprocess.Popen(["pbd-grasp", "record", "-o", str(bag), "-e", r"/(hand|test)/[a-z_]+", "-x", ".*excluded"],
+    record = subprocess.Popen(["pbd-grasp", "record", "-o", str(bag), "-e", r"/(hand|test)/[a-z_]+",
+                               "-x", ".*excluded"],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
         sent = run_traffic(1.0, "/hand/joint_states", "/test/excluded")

@@ -2,10 +2,18 @@
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import (DISCARDED_REACH, DISCARDED_TABLE, FORCE_CLOSURE, SIMULATION_ERROR,
-                                  Approach, ObjectPlacement, TablePose)
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.sim.scene import TABLE_TOP_Z
+from pbd_grasp.vocabulary import (
+    DISCARDED_REACH,
+    DISCARDED_TABLE,
+    FORCE_CLOSURE,
+    PLACED,
+    SIMULATION_ERROR,
+    Approach,
+    ObjectPlacement,
+    TablePose,
+)
 
 DISC = np.array([np.pi / 3, 0.0, 0.0, 0.0])  # precision disc preshape: fingers 120 deg apart, open
 OPEN = np.zeros(4)  # two-finger-thumb preshape: F1/F2 opposite F3, open
@@ -19,7 +27,7 @@ def orange_sim(pose=TablePose(0.0, 0.0)):
 
 def test_hand_moves_to_just_before_contact():
     sim = orange_sim()
-    assert sim.place_hand(FROM_ABOVE, DISC) == "ok"
+    assert sim.place_hand(FROM_ABOVE, DISC) == PLACED
     palm, _ = sim.palm_pose()
     assert palm[2] < TABLE_TOP_Z + 0.04 + 0.25 - 0.05  # it moved in from the standoff
     assert len(sim.contacts().mu) == 0  # ... but stopped short of touching
@@ -38,7 +46,7 @@ def test_a_hand_placed_into_the_table_is_discarded():
 def test_an_object_beyond_the_arm_is_out_of_reach():
     sim = HandSimulator([ObjectPlacement("orange", TablePose(0.0, -0.38))])  # teacher's edge
     assert sim.place_hand(Approach(np.pi / 2, -np.pi / 2, 0.0, 0.35), DISC) == DISCARDED_REACH
-    assert sim.place_hand(FROM_ABOVE, DISC) == "ok"
+    assert sim.place_hand(FROM_ABOVE, DISC) == PLACED
 
 
 def test_believed_pose_shifts_the_approach():
@@ -52,7 +60,7 @@ def test_believed_pose_shifts_the_approach():
 
 def test_kinematic_precision_disc_on_the_orange_is_force_closure_on_the_pads():
     sim = orange_sim()
-    assert sim.place_hand(FROM_ABOVE, DISC) == "ok"
+    assert sim.place_hand(FROM_ABOVE, DISC) == PLACED
     sim.retract(FINGERTIPS_M)
     outcome = sim.kinematic_close(DISC)
     assert outcome.outcome == FORCE_CLOSURE
@@ -75,7 +83,7 @@ def test_kinematic_close_without_object_in_reach_fails():
 
 def test_kinematic_wrap_counts_the_palm_the_approach_stopped_just_before():
     sim = HandSimulator([ObjectPlacement("bottle", TablePose(0.0, 0.0))])
-    assert sim.place_hand(Approach(np.pi / 2, 0.0, 0.0, 0.25), OPEN) == "ok"
+    assert sim.place_hand(Approach(np.pi / 2, 0.0, 0.0, 0.25), OPEN) == PLACED
     palm = sim.palm_pose()[0]
     outcome = sim.kinematic_close(OPEN)
     assert outcome.outcome == FORCE_CLOSURE and "palm" in outcome.contacts.bodies

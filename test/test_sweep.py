@@ -6,13 +6,12 @@ import sqlite3
 import subprocess
 import sys
 import time
-from dataclasses import replace
 
 import pytest
 
 from pbd_grasp import approaches, experience, sweep
-from pbd_grasp.core_types import Approach, OUTCOMES
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import OUTCOMES, Approach, TablePose
 
 SETTINGS = load_node_params("experience")
 
@@ -76,13 +75,14 @@ def test_finished_jobs_are_not_run_again(reference, tmp_path):
 
 
 def test_a_job_that_raises_is_recorded_as_simulation_error(tmp_path):
-    spec = replace(sweep.grasp_spec("wrap"), preshape_rad=(0.0, 0.0, 0.0, float("nan")))
-    bad = [sweep.GraspJob("rice_box", "detailed", "kinematic", Approach(0.5, 0.0, 0.0), spec)]
+    # a pose error that puts the believed object 5 m off the table: the simulator refuses to plan for it
+    bad = [sweep.GraspJob("rice_box", "detailed", "kinematic", Approach(0.5, 0.0, 0.0), sweep.barrett_scheme("wrap"),
+                          error=TablePose(5.0, 0.0, 0.0))]
     report = sweep.run_sweep(bad, tmp_path / "e.sqlite", workers=0, progress=False)
     assert report.counts["simulation_error"] == 1
     with sqlite3.connect(tmp_path / "e.sqlite") as conn:
         (message,) = conn.execute("SELECT message FROM attempts").fetchone()
-    assert "preshape" in message
+    assert "believed pose" in message and "off the table" in message
 
 
 def cli(*args):

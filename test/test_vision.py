@@ -6,8 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pbd_grasp.core_types import ObjectPlacement, TablePose
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 from pbd_grasp.vision import Recognizer, RfchModel, which_moved
 from pbd_grasp.vision.camera import TableView
@@ -15,8 +14,10 @@ from pbd_grasp.vision.cooccurrence import cell_integral, histogram, pair_offsets
 from pbd_grasp.vision.events import turn_rad
 from pbd_grasp.vision.pose import SilhouetteFit, pattern_search
 from pbd_grasp.vision.scenes import SceneRenderer
+from pbd_grasp.vocabulary import ObjectPlacement, TablePose
 
-PARAMS = load_node_params("object_recognizer")
+PARAMS = schema_of("object_recognizer").load()
+TRAINING = load_node_params("rfch_training")
 # A spread-out scene (no occlusion) at poses that are not training views (those lie on a 3 x 3 grid
 # over the workspace at 4 rotations each).
 SCENE = [ObjectPlacement("rice_box", TablePose(-0.2, 0.12, 0.4)),
@@ -104,7 +105,8 @@ def test_recognizes_all_five_and_their_poses(renderer, recognizer):
 def test_partly_hidden_object_is_found_and_placed(renderer, recognizer):
     """The mug behind the rice box (seen from the camera) shows only part of itself: found and placed
     (its rotation is not checked: the box hides part of its top face, see the bench)."""
-    scene = [ObjectPlacement("rice_box", TablePose(0.0, -0.05, 0.2)), ObjectPlacement("mug", TablePose(0.08, 0.09, 2.0))]
+    scene = [ObjectPlacement("rice_box", TablePose(0.0, -0.05, 0.2)),
+             ObjectPlacement("mug", TablePose(0.08, 0.09, 2.0))]
     visible = renderer.visible_fractions(scene)
     assert visible["rice_box"] == 1.0 and 0.3 < visible["mug"] < 0.9
     found = _by_name(recognizer.recognize(renderer.render(scene)))

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp import experience, sweep
-from pbd_grasp.core_types import FORCE_CLOSURE, Approach, TablePose
 from pbd_grasp.experiments.common import random_planar_errors
+from pbd_grasp.vocabulary import FORCE_CLOSURE, Approach, TablePose
 
 DISTANCES_CM = (0, 1, 2, 3, 4)
 TRIALS = 50
@@ -42,7 +42,7 @@ def learned(db: str, count: int) -> list[tuple]:
 def success_rates(row: tuple, mode: str) -> dict[int, float]:
     """Force-closure share per error distance [cm] of one learned approach in `mode`."""
     base = sweep.GraspJob("rice_box", "detailed", mode, Approach(*row[:4]),
-                          sweep.grasp_spec("two_finger_thumb"), (row[4],), TablePose(0.0, 0.0, 0.0),
+                          sweep.barrett_scheme("two_finger_thumb"), (row[4],), TablePose(0.0, 0.0, 0.0),
                           purpose="fig9_by_rank")
     rng = np.random.default_rng(0)
     jobs = [(d, replace(base, error=e, seed=i)) for d in DISTANCES_CM

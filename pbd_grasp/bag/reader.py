@@ -15,7 +15,13 @@ from mcap.records import Channel, Message, Schema
 
 from .mcapfile import BagError, iter_records
 from .metadata import (
-    METADATA_FILE, BagMetadata, FileInfo, MetadataError, TopicInfo, read_metadata, span,
+    METADATA_FILE,
+    BagMetadata,
+    FileInfo,
+    MetadataError,
+    TopicInfo,
+    read_metadata,
+    span,
 )
 
 

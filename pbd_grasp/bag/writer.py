@@ -3,8 +3,9 @@
 Each MCAP file has the ``ros2`` profile, one ``ros2msg`` schema per type carrying the full
 definition (:mod:`.definitions`), one ``cdr`` channel per topic with rosbag2's channel metadata
 (``offered_qos_profiles``, ``topic_type_hash``), zstd-compressed chunks, a complete summary and
-chunk CRCs. A file is flushed to the OS after every chunk, so after a SIGKILL everything but the chunk
-being filled can be recovered (:func:`pbd_grasp.bag.recover.recover`).
+chunk CRCs. A chunk is written when it is full or when :meth:`BagWriter.flush` is called (the recorder
+does every ``flush_s``), so after a SIGKILL everything but the chunk being filled can be recovered
+(:func:`pbd_grasp.bag.recover.recover`).
 """
 from __future__ import annotations
 
@@ -52,6 +53,9 @@ class _File:
         self.end_ns = max(self.end_ns, log_time_ns)
         info.message_count += 1
         info.duration_ns = self.end_ns - info.starting_time_ns
+
+    def flush(self) -> None:
+        self.mcap.flush()
 
     def close(self) -> None:
         self.mcap.finish()
@@ -144,6 +148,11 @@ class BagWriter:
         self.counts[topic] += 1
         if self.max_bag_size and f.stream.tell() >= self.max_bag_size:
             self.split()
+
+    def flush(self) -> None:
+        """Write the chunk in progress now (a SIGKILL then loses nothing written before this call)."""
+        if self._file is not None:
+            self._file.flush()
 
     def split(self) -> None:
         """Finish the current file, update ``metadata.yaml``, continue in a new file."""

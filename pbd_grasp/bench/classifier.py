@@ -16,11 +16,16 @@ import numpy as np
 
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
-from pbd_grasp.recognition.classifier import GraspClassifier
-from pbd_grasp.recognition.segmentation import GraspSegmenter, SegmenterConfig
-from pbd_grasp.recognition.training import (TEST_DEMONSTRATOR_START, build_dataset, fit, generate,
-                                            plan_demonstrations, segment_stream)
-
+from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
+from pbd_grasp.grasp_recognition.training import (
+    TEST_DEMONSTRATOR_START,
+    build_dataset,
+    fit,
+    generate,
+    plan_demonstrations,
+    segment_stream,
+)
 
 
 def add_arguments(parser) -> None:

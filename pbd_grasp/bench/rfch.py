@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import time
 
-import cv2
 import numpy as np
 
-from pbd_grasp.core_types import OBJECTS, ObjectPlacement, TablePose
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
+from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose
 
 
 def add_arguments(parser) -> None:
@@ -56,9 +55,10 @@ def run(args) -> dict:
 
     if args.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
-    values = load_node_params("object_recognizer")
-    recognizer = Recognizer(RfchModel.load(args.model or share_path(values["model_file"])))
-    x_range, y_range = values["workspace_x_m"], values["workspace_y_m"]
+    node = schema_of("object_recognizer").load()
+    recognizer = Recognizer(RfchModel.load(args.model or share_path(node["model_file"])))
+    training = load_node_params("rfch_training")
+    x_range, y_range = training["workspace_x_m"], training["workspace_y_m"]
     renderer = SceneRenderer(args.variant)
     rng = np.random.default_rng(args.seed)
     present = correct = false_positives = moved_right = moved_visible = hidden = hidden_found = 0
@@ -86,17 +86,19 @@ def run(args) -> dict:
             correct += 1
             position_m[placement.name].append(np.hypot(d.pose.x - placement.pose.x, d.pose.y - placement.pose.y))
             if d.phi_defined:
-                rotation_deg[placement.name].append(np.degrees(turn_rad(placement.pose.phi, d.pose.phi, d.phi_period_rad)))
+                turn = turn_rad(placement.pose.phi, d.pose.phi, d.phi_period_rad)
+                rotation_deg[placement.name].append(np.degrees(turn))
         mover = int(rng.integers(len(scene)))
         others = scene[:mover] + scene[mover + 1:]
         for _ in range(1000):
-            target = TablePose(float(rng.uniform(*x_range)), float(rng.uniform(*y_range)), float(rng.uniform(-np.pi, np.pi)))
+            target = TablePose(float(rng.uniform(*x_range)), float(rng.uniform(*y_range)),
+                               float(rng.uniform(-np.pi, np.pi)))
             if np.hypot(target.x - scene[mover].pose.x, target.y - scene[mover].pose.y) >= 0.05 and all(
                     np.hypot(target.x - p.pose.x, target.y - p.pose.y) >= 0.12 for p in others):
                 break
         after = others + [ObjectPlacement(scene[mover].name, target)]
         event = which_moved(detections, recognizer.recognize(renderer.render(after)),
-                            values["min_move_m"], np.radians(values["min_turn_deg"]))
+                            node["min_move_m"], np.radians(node["min_turn_deg"]))
         if visible[scene[mover].name] >= args.min_visible and \
                 renderer.visible_fractions(after)[scene[mover].name] >= args.min_visible:
             moved_visible += 1
@@ -124,9 +126,15 @@ def run(args) -> dict:
         "time_per_frame_s": {"p50": _percentile(times_s, 50), "p95": _percentile(times_s, 95), "goal": 0.05,
                              "repeats": args.repeats},
         "cpu_per_frame_s": {"p50": _percentile(cpu_times_s, 50), "p95": _percentile(cpu_times_s, 95),
-                            "opencv_threads": cv2.getNumThreads()},
+                            "opencv_threads": _opencv_threads()},
         "image_size": [recognizer.model.camera.width, recognizer.model.camera.height],
     }
+
+
+def _opencv_threads() -> int:
+    import cv2
+
+    return cv2.getNumThreads()
 
 
 def recognizer_phi_objects(recognizer) -> set[str]:

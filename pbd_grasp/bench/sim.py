@@ -14,14 +14,16 @@ from __future__ import annotations
 import os
 import statistics
 import time
+from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
-from pbd_grasp.core_types import Approach, ObjectPlacement, TablePose
-from pbd_grasp.params import load_node_params
-from pbd_grasp.sim import HandSimulator
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose
+
+if TYPE_CHECKING:
+    from pbd_grasp.sim import HandSimulator
 
 GOAL_STEPS_PER_S = 30_000
 SCENE = {"rice_box": (-0.25, 0.12, 0.3), "zip_disc_box": (0.05, 0.25, -0.4), "mug": (0.28, 0.15, 1.2),
@@ -40,6 +42,8 @@ def add_arguments(parser) -> None:
 
 
 def _simulator(target: str, variant: str) -> HandSimulator:
+    from pbd_grasp.sim import HandSimulator
+
     objects = [ObjectPlacement(n, TablePose(*p)) for n, p in SCENE.items()]
     return HandSimulator(objects, variant, target)
 
@@ -47,12 +51,14 @@ def _simulator(target: str, variant: str) -> HandSimulator:
 def _placed(target: str, variant: str) -> HandSimulator:
     approach, preshape = CASES[target]
     sim = _simulator(target, variant)
-    if sim.place_hand(approach, preshape) != "ok":
+    if sim.place_hand(approach, preshape) != PLACED:
         raise RuntimeError(f"bench approach on {target} was discarded")
     return sim
 
 
 def _grasp(sim: HandSimulator, controller: HybridController, steps: int) -> tuple[float, float]:
+    import mujoco
+
     """Run `steps` controlled steps; (wall time [s], of which inside mj_step [s] by MuJoCo's timer)."""
     timer = sim.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
     timer.duration = 0.0
@@ -91,7 +97,7 @@ def run(args) -> dict:
         for i in range(args.closes):
             psi = 2 * np.pi * i / args.closes
             a = Approach(approach.theta, approach.phi, psi, approach.standoff)
-            if sim.place_hand(a, preshape) == "ok":
+            if sim.place_hand(a, preshape) == PLACED:
                 sim.kinematic_close(preshape)
         closes.append(args.closes / (time.perf_counter() - start))
         result[f"{target}_kinematic_closes_per_s"] = round(closes[-1], 1)

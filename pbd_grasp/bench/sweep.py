@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 from pbd_grasp import approaches, sweep
-from pbd_grasp.core_types import BARRETT_GRASPS, FAILED, FORCE_CLOSURE, OBJECTS, POWER, PRECISION
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import BARRETT_GRASPS, DYNAMIC, FAILED, FORCE_CLOSURE, KINEMATIC, OBJECTS, POWER, PRECISION
 
 GOALS = {"dynamic_grasp_wall_s": 0.15, "dynamic_sweep_wall_s": 90.0,
          "kinematic_precision_sweep_wall_s": 60.0}
@@ -54,7 +54,7 @@ def _timed_sweep(jobs, workers: int, progress: bool) -> dict:
 def run(args) -> dict:
     settings = load_node_params("experience")
     progress = not args.json
-    dynamic = _jobs(args, settings, args.dynamic_grasp, sweep.DYNAMIC)
+    dynamic = _jobs(args, settings, args.dynamic_grasp, DYNAMIC)
     # One core: the approaches that reach the hand controller (not discarded), timed in-process.
     timed, walls, cpus = [], [], []
     load_start = os.getloadavg()[0]
@@ -80,8 +80,8 @@ def run(args) -> dict:
         result["dynamic_sweep"] = dict(grasp=args.dynamic_grasp,
                                        load_avg_1min_start=round(os.getloadavg()[0], 2),
                                        **_timed_sweep(dynamic, args.workers, progress))
-        strategy = sweep.grasp_spec(args.precision_grasp).strategy
-        precision = _jobs(args, settings, args.precision_grasp, sweep.KINEMATIC)
+        strategy = sweep.barrett_scheme(args.precision_grasp).strategy
+        precision = _jobs(args, settings, args.precision_grasp, KINEMATIC)
         result["kinematic_precision_sweep"] = dict(
             grasp=args.precision_grasp, strategy=strategy,
             load_avg_1min_start=round(os.getloadavg()[0], 2),

@@ -30,8 +30,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import time
 
-    from pbd_grasp.launching import NodeDied
-    from pbd_grasp.orchestrator import DemoOptions, StepTimeout, run_demo
+    from pbd_grasp.graph.demo import DemoOptions, run_demo
+    from pbd_grasp.graph.processes import NodeDied
 
     out = args.out or Path("out") / time.strftime("demo-%Y%m%d-%H%M%S")
     progress = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else \
@@ -43,7 +43,7 @@ def run(args) -> int:
     except NodeDied as exc:
         print(f"pbd-grasp demo: {exc}", file=sys.stderr)
         return 3
-    except (StepTimeout, RuntimeError, ValueError, FileExistsError, TimeoutError) as exc:
+    except (RuntimeError, ValueError, FileExistsError, TimeoutError) as exc:
         print(f"pbd-grasp demo: {exc}", file=sys.stderr)
         return 2
     from pbd_grasp.demo_outputs import write_outputs

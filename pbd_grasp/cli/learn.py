@@ -10,9 +10,19 @@ import json
 import sys
 
 from pbd_grasp import approaches, experience, sweep
-from pbd_grasp.core_types import (BARRETT_GRASPS, DISCARDED_REACH, DISCARDED_TABLE, FAILED,
-                                  FORCE_CLOSURE, OBJECTS, SIMULATION_ERROR, VARIANTS)
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import (
+    BARRETT_GRASPS,
+    DISCARDED_REACH,
+    DISCARDED_TABLE,
+    FAILED,
+    FORCE_CLOSURE,
+    KINEMATIC,
+    MODES,
+    OBJECTS,
+    SIMULATION_ERROR,
+    VARIANTS,
+)
 
 
 def register(subparsers) -> None:
@@ -20,7 +30,7 @@ def register(subparsers) -> None:
                               description=__doc__)
     p.add_argument("--object", required=True, choices=OBJECTS)
     p.add_argument("--grasp", required=True, choices=BARRETT_GRASPS, help="Barrett grasp")
-    p.add_argument("--mode", default=sweep.KINEMATIC, choices=experience.MODES,
+    p.add_argument("--mode", default=KINEMATIC, choices=MODES,
                    help="kinematic: fingers close to contact; dynamic: 5 s at 1 kHz, hybrid controller")
     p.add_argument("--variant", default="detailed", choices=VARIANTS, help="object model trained on")
     p.add_argument("--generator", default="spherical", choices=("spherical", "cartesian", "random"))

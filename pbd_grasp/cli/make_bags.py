@@ -26,8 +26,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pbd_grasp.launching import NodeDied
-    from pbd_grasp.orchestrator import DemoOptions, StepTimeout, run_demo
+    from pbd_grasp.graph.demo import DemoOptions, run_demo
+    from pbd_grasp.graph.processes import NodeDied
     from pbd_grasp.resources import share_path
 
     out = args.out or share_path("bags")
@@ -43,7 +43,7 @@ def run(args) -> int:
         print(f"make-bags: {grasp} on the {SAMPLE_OBJECTS[grasp]}", flush=True)
         try:
             run_demo(opts, execute_grasp=False, recorder_params={"exclude_regex": RECORDER_EXCLUDE})
-        except (NodeDied, StepTimeout, RuntimeError, TimeoutError) as exc:
+        except (NodeDied, RuntimeError, TimeoutError) as exc:
             print(f"make-bags: {grasp}: {exc}", file=sys.stderr)
             return 1
         target = out / grasp

@@ -26,8 +26,8 @@ def _xy(pose) -> str:
 
 def run(args) -> int:
     from pbd_grasp.bag import BagError, MetadataError
-    from pbd_grasp.launching import NodeDied
-    from pbd_grasp.replay import replay
+    from pbd_grasp.graph.processes import NodeDied
+    from pbd_grasp.graph.replay import replay
 
     if args.rate <= 0:
         print(f"pbd-grasp replay: --rate must be > 0, got {args.rate}", file=sys.stderr)

@@ -4,10 +4,9 @@ from __future__ import annotations
 import json
 
 from pbd_grasp.glove.demonstrator import Variability
-from pbd_grasp.recognition.classifier import default_model_path
-from pbd_grasp.recognition.segmentation import SegmenterConfig
-from pbd_grasp.recognition.training import (TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS,
-                                            train_model)
+from pbd_grasp.grasp_recognition.classifier import default_model_path
+from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
+from pbd_grasp.grasp_recognition.training import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS, train_model
 
 
 def register(subparsers) -> None:

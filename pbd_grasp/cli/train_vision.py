@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import time
 
-from pbd_grasp.params import load_node_params
+from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 
 
@@ -11,7 +11,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("train-vision", help="train the RFCH object recognizer (renders the scene)")
     parser.add_argument("--output", default=None,
                         help="model file (default: the node's model_file below the share folder)")
-    parser.add_argument("--config", default=None, help="parameter YAML (default config/object_recognizer.yaml)")
+    parser.add_argument("--config", default=None, help="training parameter YAML (default config/rfch_training.yaml)")
     parser.add_argument("--variant", default="primitive", choices=("primitive", "detailed"))
     parser.add_argument("--seed", type=int, default=0)
     parser.set_defaults(func=run)
@@ -20,12 +20,12 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from pbd_grasp.vision.model import RfchParams
     from pbd_grasp.vision.scenes import SceneRenderer
-    from pbd_grasp.core_types import OBJECTS
     from pbd_grasp.vision.training import train, training_positions
+    from pbd_grasp.vocabulary import OBJECTS
 
-    values = load_node_params("object_recognizer", args.config)
+    values = load_node_params("rfch_training", args.config)
     params = RfchParams.from_dict(values)
-    output = args.output or share_path(values["model_file"])
+    output = args.output or share_path(schema_of("object_recognizer").load()["model_file"])
     start = time.perf_counter()
     renderer = SceneRenderer(args.variant)
     positions = training_positions(values["workspace_x_m"], values["workspace_y_m"], params.training_grid)

@@ -1,5 +1,5 @@
 """Hybrid force/position grasp control (paper section 3): parameters and the control law."""
-from pbd_grasp.control.hybrid import PHASES, HybridController, Setpoints
+from pbd_grasp.control.hybrid import HybridController, Setpoints
 from pbd_grasp.control.params import PAPER_T, ControllerParams
 
-__all__ = ["PAPER_T", "PHASES", "ControllerParams", "HybridController", "Setpoints"]
+__all__ = ["PAPER_T", "ControllerParams", "HybridController", "Setpoints"]

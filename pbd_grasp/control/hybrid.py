@@ -21,15 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pbd_grasp.control.params import ControllerParams
-
-IDLE = "idle"
-CLOSING = "closing"
-RAMPING = "ramping"
-HOLDING = "holding"
-SETTLED = "settled"
-FAILED = "failed"
-WATCHDOG = "watchdog"
-PHASES = (IDLE, CLOSING, RAMPING, HOLDING, SETTLED, FAILED, WATCHDOG)
+from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED, WATCHDOG
 
 
 @dataclass(frozen=True)
@@ -124,7 +116,7 @@ class HybridController:
     # ----------------------------------------------------------------- outputs
     @property
     def phase(self) -> str:
-        """One of PHASES (watchdog and failed take precedence over the control stage)."""
+        """One of vocabulary.CONTROLLER_PHASES (watchdog and failed take precedence over the control stage)."""
         if self.watchdog_active:
             return WATCHDOG
         if self.failed:

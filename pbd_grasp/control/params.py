@@ -1,6 +1,6 @@
 """Parameters of the hybrid force/position grasp controller (paper section 3), validated at load.
 
-Coordinates: q = (spread, f1, f2, f3 proximal) [rad] (core_types.HAND_DOF_NAMES);
+Coordinates: q = (spread, f1, f2, f3 proximal) [rad] (vocabulary.HAND_DOF_NAMES);
 x = T q with T of paper eq. (1): x = (spread, total closure, centering offset, stability difference).
 """
 from __future__ import annotations

@@ -11,11 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from pbd_grasp import experience, sweep
-from pbd_grasp.core_types import FORCE_CLOSURE, TablePose
+from pbd_grasp import sweep
 from pbd_grasp.experiments import common
+from pbd_grasp.vocabulary import DYNAMIC, FORCE_CLOSURE, MODES, TablePose
 
 NAME = "bottle-grid"
 PURPOSE = "bottle_grid"
@@ -26,7 +25,7 @@ PAPER = ("Paper (Fig. 10, plot only): success = force closure as a function of t
 
 def add_arguments(p) -> None:
     common.add_common_arguments(p)
-    p.add_argument("--mode", default=sweep.DYNAMIC, choices=experience.MODES)
+    p.add_argument("--mode", default=DYNAMIC, choices=MODES)
     p.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
     p.add_argument("--spacing-mm", type=float, default=20.0, help="grid spacing [mm] (paper: 20)")
     p.add_argument("--half-extent-mm", type=float, default=60.0, help="grid half width [mm]")
@@ -53,13 +52,13 @@ def run(args) -> dict:
     u, lateral = np.array([math.cos(az), math.sin(az)]), np.array([-math.sin(az), math.cos(az)])
     xs = grid_mm(args.spacing_mm, args.half_extent_mm)
     cells, jobs = [], []
-    spec = ctx.spec("wrap")
+    scheme = ctx.scheme("wrap")
     for y in xs:
         for x in xs:
             shift = (x * lateral - y * u) / 1000.0  # [m]: y > 0 moves the bottle away from the palm
             true = TablePose(nominal.x + shift[0], nominal.y + shift[1], nominal.phi)
-            job = sweep.GraspJob("bottle", args.variant, args.mode, approach, spec,
-                                 sweep.learn_retractions(spec, args.mode, 1), true,
+            job = sweep.GraspJob("bottle", args.variant, args.mode, approach, scheme,
+                                 sweep.learn_retractions(scheme, args.mode, 1), true,
                                  TablePose(-shift[0], -shift[1], 0.0), purpose=PURPOSE,
                                  seed=sweep.job_seed(ctx.settings["seed"], PURPOSE, x, y))
             cells.append((x, y))
@@ -71,7 +70,7 @@ def run(args) -> dict:
         r = results[job.key][-1]
         ok[(x, y)] = r["outcome"] == FORCE_CLOSURE
         rows.append([x, y, r["outcome"], round(r["epsilon_l1"], 6), int(ok[(x, y)])])
-    fig = Figure(figsize=(5, 4.5))
+    fig = common.figure(figsize=(5, 4.5))
     ax = fig.add_subplot()
     image = np.array([[ok[(x, y)] for x in xs] for y in xs], dtype=float)
     half = args.spacing_mm / 2

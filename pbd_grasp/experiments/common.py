@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp import approaches, experience, sweep
-from pbd_grasp.core_types import FORCE_CLOSURE, Approach, TablePose
-from pbd_grasp.params import load_node_params
+from pbd_grasp.mapping import GraspScheme
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import FORCE_CLOSURE, Approach, TablePose
 
 
 def add_common_arguments(p) -> None:
@@ -41,9 +42,9 @@ class Context:
         self.progress = not args.no_progress
         self.mapping = args.mapping
 
-    def spec(self, grasp: str) -> sweep.GraspSpec:
+    def scheme(self, grasp: str) -> GraspScheme:
         """The execution scheme of a Barrett grasp from this run's grasp mapping."""
-        return sweep.grasp_spec(grasp, self.mapping)
+        return sweep.barrett_scheme(grasp, self.mapping)
 
     def run(self, jobs: list[sweep.GraspJob], desc: str) -> dict[str, list]:
         """Run `jobs` (resumably) and return their database rows by job key."""
@@ -72,7 +73,7 @@ class Context:
         approach = Approach(best["theta"], best["phi"], best["psi"], best["standoff"])
         pose = object_pose or TablePose(*(float(v) for v in self.settings["object_pose"]))
         retractions = (best["retraction"],) if best["retraction"] > 0 else ()
-        base = sweep.GraspJob(object_name, variant, mode, approach, self.spec(grasp),
+        base = sweep.GraspJob(object_name, variant, mode, approach, self.scheme(grasp),
                               retractions, pose, purpose=purpose, source_id=best["source_id"])
         return [replace(base, error=e, seed=sweep.job_seed(self.settings["seed"], purpose, i, e))
                 for i, e in enumerate(errors)]
@@ -90,6 +91,13 @@ def random_planar_errors(distance_m: float, n: int, rng: np.random.Generator) ->
 def success(rows: list) -> bool:
     """A grasp is successful if it results in force closure (paper section 5.2)."""
     return bool(rows) and rows[-1]["outcome"] == FORCE_CLOSURE
+
+
+def figure(**kwargs):
+    """A matplotlib Figure (imported here: the experiments' command-line help stays light)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
 
 
 def write_csv(path: Path, header: list[str], rows: list[list]) -> Path:

@@ -8,11 +8,10 @@ and give the learned rows their robustness for `best_approach(..., robust=True)`
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from pbd_grasp import experience, sweep
-from pbd_grasp.core_types import BARRETT_GRASPS, OBJECTS
 from pbd_grasp.experiments import common
+from pbd_grasp.vocabulary import BARRETT_GRASPS, KINEMATIC, MODES, OBJECTS
 
 NAME = "position"
 DEFAULT_CASES = {"kinematic": ["rice_box:two_finger_thumb", "rice_box:precision_disc",
@@ -55,7 +54,7 @@ def success_by_distance(ctx: common.Context, best: dict, obj: str, grasp: str, v
 
 def add_arguments(p) -> None:
     common.add_common_arguments(p)
-    p.add_argument("--mode", default=sweep.KINEMATIC, choices=experience.MODES)
+    p.add_argument("--mode", default=KINEMATIC, choices=MODES)
     p.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
     p.add_argument("--case", action="append", metavar="OBJECT:GRASP",
                    help="object and Barrett grasp (repeatable; default depends on --mode)")
@@ -78,7 +77,7 @@ def run(args) -> dict:
                                                   experience.POSITION_ERROR):
             rows.append([obj, grasp, args.mode, d_cm, n, n_ok, round(n_ok / n, 3),
                          best["source_id"], round(best["quality"], 5)])
-    fig = Figure(figsize=(6, 4))
+    fig = common.figure(figsize=(6, 4))
     ax = fig.add_subplot()
     for obj, grasp in cases:
         mine = [r for r in rows if (r[0], r[1]) == (obj, grasp)]

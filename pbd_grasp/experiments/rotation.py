@@ -9,12 +9,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from pbd_grasp import sweep
-from pbd_grasp.core_types import SYMMETRIC_OBJECTS, TablePose
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case
+from pbd_grasp.vocabulary import KINEMATIC, SYMMETRIC_OBJECTS, TablePose
 
 NAME = "rotation"
 PURPOSE = "rotation_error"
@@ -52,15 +50,15 @@ def run(args) -> dict:
     errors_deg = list(range(-args.max_deg, args.max_deg + 1))
     header = ["object", "grasp", "error_deg", "force_closure", "quality"]
     rows, table = [], []
-    fig = Figure(figsize=(7, 4))
+    fig = common.figure(figsize=(7, 4))
     ax = fig.add_subplot()
     for i, (obj, grasp) in enumerate(cases):
-        best = ctx.learn(obj, grasp, args.variant, sweep.KINEMATIC)
+        best = ctx.learn(obj, grasp, args.variant, KINEMATIC)
         if best is None:
             table.append([obj, grasp, PAPER_DEG.get((obj, grasp), "-"), common.NOT_LEARNED, "-", ""])
             continue
         errors = [TablePose(0.0, 0.0, math.radians(e)) for e in errors_deg]
-        jobs = ctx.trials(best, obj, grasp, args.variant, sweep.KINEMATIC, errors, PURPOSE)
+        jobs = ctx.trials(best, obj, grasp, args.variant, KINEMATIC, errors, PURPOSE)
         results = ctx.run(jobs, f"{obj}/{grasp} rotation")
         ok = [common.success(results.get(j.key, [])) for j in jobs]
         quality = [results[j.key][-1]["quality"] if j.key in results else 0.0 for j in jobs]

@@ -7,12 +7,9 @@ primitive of the (hollow) mug "causes problems for some of the precision grasps"
 """
 from __future__ import annotations
 
-from matplotlib.figure import Figure
-
-from pbd_grasp import experience, sweep
-from pbd_grasp.core_types import VARIANTS
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case, success_by_distance
+from pbd_grasp.vocabulary import KINEMATIC, MODES, VARIANTS
 
 NAME = "training"
 PURPOSE = "training_transfer"
@@ -24,7 +21,7 @@ PAPER = ("Paper (section 5.2, values only in Fig. 8): training on the primitive 
 
 def add_arguments(p) -> None:
     common.add_common_arguments(p)
-    p.add_argument("--mode", default=sweep.KINEMATIC, choices=experience.MODES)
+    p.add_argument("--mode", default=KINEMATIC, choices=MODES)
     p.add_argument("--case", action="append", metavar="OBJECT:GRASP",
                    help=f"object and Barrett grasp (repeatable; default {DEFAULT_CASES})")
     p.add_argument("--trials", type=int, default=20, help="random directions per distance")
@@ -37,7 +34,7 @@ def run(args) -> dict:
     header = ["object", "grasp", "trained_on", "evaluated_on", "mode", "distance_cm", "trials",
               "force_closure", "success_rate", "source_id"]
     rows, table = [], []
-    fig = Figure(figsize=(7, 4))
+    fig = common.figure(figsize=(7, 4))
     ax = fig.add_subplot()
     for obj, grasp in cases:
         for trained_on in VARIANTS:

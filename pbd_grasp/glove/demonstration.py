@@ -15,11 +15,19 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from pbd_grasp.core_types import OBJECTS, TablePose
 from pbd_grasp.glove.demonstrator import Demonstrator, Variability, make_demonstrator
-from pbd_grasp.glove.hand_model import (APPROACH_TILT_DEG, FLEXION_SENSORS, GRASP_TYPES,
-                                        N_SENSORS, OBJECT_GRASP_HEIGHT_M, OBJECT_GRASP_WIDTH_M,
-                                        REFERENCE_WIDTH_M, REST_POSTURE_DEG, grasp_posture_deg)
+from pbd_grasp.glove.hand_model import (
+    APPROACH_TILT_DEG,
+    FLEXION_SENSORS,
+    GRASP_TYPES,
+    N_SENSORS,
+    OBJECT_GRASP_HEIGHT_M,
+    OBJECT_GRASP_WIDTH_M,
+    REFERENCE_WIDTH_M,
+    REST_POSTURE_DEG,
+    grasp_posture_deg,
+)
+from pbd_grasp.vocabulary import OBJECTS, TablePose
 
 _TRIAL_SALT = 0xDE30  # separates demonstration streams from demonstrator streams
 # Nominal phase durations of a demonstrator with speed 1 [s]; transport adds distance / speed.

@@ -2,8 +2,8 @@
 
 A demonstrator is an integer id; its traits (hand size, per-sensor calibration gain and offset, rest
 posture, personal style of each grasp type, speed) are drawn from a generator seeded by the id alone,
-so demonstrator 3 is the same person in every run. The amplitudes come from `Variability`, read from
-config/glove.yaml; `Variability.scaled(s)` multiplies every spread by s (the benchmark's sweep). Traits
+so demonstrator 3 is the same person in every run. The amplitudes come from `Variability`, the glove node's
+parameters (config/glove.yaml); `Variability.scaled(s)` multiplies every spread by s (the benchmark's sweep). Traits
 are drawn as unit normals times the spread, so scaling changes how far people differ, not who they are.
 Values and their sources: docs/glove.md.
 """
@@ -14,7 +14,6 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES, N_SENSORS
-from pbd_grasp.params import load_node_params
 
 _DEMONSTRATOR_SALT = 0x61_07E  # separates demonstrator streams from demonstration streams
 
@@ -65,8 +64,10 @@ class Variability:
 
     @classmethod
     def default(cls) -> "Variability":
-        """The documented defaults of config/glove.yaml."""
-        return cls.from_params(load_node_params("glove"))
+        """The documented defaults of node glove's `variability.*` parameters (docs/glove.md)."""
+        from pbd_grasp.parameters import schema_of, section
+
+        return cls.from_params(section(schema_of("glove").defaults(), "variability"))
 
     def scaled(self, factor: float) -> "Variability":
         """The same population with every spread multiplied by `factor` (relative to this one)."""

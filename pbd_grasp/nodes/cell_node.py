@@ -12,8 +12,11 @@ import re
 import signal
 import time
 
+import rclpy
 from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
@@ -84,11 +87,30 @@ def parse_published(log_text: str) -> dict[str, int]:
 
 # What a node's constructor raises for a bad parameter or a missing/invalid data file.
 START_ERRORS = (ValueError, KeyError, OSError)
+REPEAT_LOG_S = 1.0  # the same kind of error is logged at most once per this wall time [s]
+
+
+class RateLimitedLog:
+    """Log errors of a stream at most once per REPEAT_LOG_S per kind (the first 40 characters), so a
+    flood of bad samples costs one line a second, not one per sample; `dropped` counts them all."""
+
+    def __init__(self, logger, period_s: float = REPEAT_LOG_S) -> None:
+        self._logger = logger
+        self._period_s = period_s
+        self._last: dict[str, float] = {}
+        self.dropped = 0
+
+    def error(self, text: str) -> None:
+        self.dropped += 1
+        now, kind = time.monotonic(), text[:40]
+        if now - self._last.get(kind, -self._period_s) >= self._period_s:
+            self._last[kind] = now
+            self._logger.error(text)
 
 
 class StopRequest:
-    """SIGINT/SIGTERM handler that only records the request, so a node can finish its work (a bag
-    file, the acknowledgement of its last messages) while its rclpy context is still alive.
+    """SIGINT/SIGTERM/SIGHUP handler that only records the request, so a node can finish its work (a
+    bag file, the acknowledgement of its last messages) while its rclpy context is still alive.
 
     Created by `init_ros`. ``count`` is the number of signals received: 1 = finish normally,
     2 = finish now (skip draining).
@@ -96,7 +118,7 @@ class StopRequest:
 
     def __init__(self):
         self.count = 0
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             signal.signal(sig, self._handle)
 
     def _handle(self, signum, frame) -> None:
@@ -108,10 +130,7 @@ class StopRequest:
 
 def init_ros(args=None) -> StopRequest:
     """rclpy.init without rclpy's signal handlers (they shut the context down at once, before a
-    node could finish) and a StopRequest that records SIGINT/SIGTERM instead."""
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
+    node could finish) and a StopRequest that records SIGINT/SIGTERM/SIGHUP instead."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     return StopRequest()
 
@@ -124,12 +143,9 @@ def run_node(node_class: type[CellNode], name: str, args=None, make_spin=None) -
 
     A constructor (or make_spin) failing with one of START_ERRORS is logged as fatal with its reason and gives
     exit code 2. The loop calls `spin()` until shutdown: by default `executor.spin_once(0.1 s)` of a
-    SingleThreadedExecutor (EventsExecutor.spin ignores signals, STACK.md); `make_spin(node,
+    SingleThreadedExecutor (EventsExecutor.spin of rclpy 7.1 ignores signals); `make_spin(node,
     executor) -> spin` gives a node its own loop body (the 1 kHz nodes' fast lane).
     """
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-
     stop = init_ros(args)
     node = None
     try:

@@ -9,28 +9,32 @@ use_sim_time) at their nominal times; a late timer catches up, so no sample is l
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
-from pbd_grasp.nodes.cell_node import CellNode, run_node
+from pbd_grasp_msgs.msg import HumanGrasp
+from pbd_grasp_msgs.srv import StartDemonstration
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.core_types import TablePose
+from pbd_grasp import limits
 from pbd_grasp.glove.demonstration import generate_demonstration, rest_samples
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES, SENSOR_NAMES
-from pbd_grasp.params import load_node_params
-from pbd_grasp.qos import EVENTS, STREAM
-from pbd_grasp_msgs.msg import HumanGrasp
-from pbd_grasp_msgs.srv import StartDemonstration
+from pbd_grasp.nodes.cell_node import CellNode, run_node
+from pbd_grasp.parameters import section
+from pbd_grasp.parameters.glove import SCHEMA
+from pbd_grasp.ros.messages import table_pose
+from pbd_grasp.ros.parameters import declare
+from pbd_grasp.ros.qos import EVENTS, STREAM
+from pbd_grasp.vocabulary import set_stamp
 
 _MAX_CATCH_UP = 50  # samples published per timer call at most (a stalled machine catches up gradually)
 
 
 def _time_msg(ns: int) -> Time:
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    stamp = Time()
+    set_stamp(stamp, ns)
+    return stamp
 
 
 class GloveNode(CellNode):
@@ -38,25 +42,10 @@ class GloveNode(CellNode):
 
     def __init__(self) -> None:
         super().__init__("glove")
-        self.declare_parameter("rate_hz", 100.0)
-        self.declare_parameter("frame_id", "table")
-        self.declare_parameter("demonstrator", 0)
-        self.declare_parameter("idle_publish", True)
-        self.declare_parameter("settle_s", 1.0)
-        defaults = load_node_params("glove")["variability"]
-        for key, value in defaults.items():
-            self.declare_parameter(f"variability.{key}", float(value))
-        self.variability = Variability.from_params(
-            {k: self.get_parameter(f"variability.{k}").value for k in defaults})
-        self.rate_hz = float(self.get_parameter("rate_hz").value)
-        if not (math.isfinite(self.rate_hz) and 10.0 <= self.rate_hz <= 1000.0):
-            raise ValueError(f"rate_hz must be within [10, 1000] Hz, got {self.rate_hz}")
-        self.frame_id = str(self.get_parameter("frame_id").value)
-        self.idle_demonstrator = int(self.get_parameter("demonstrator").value)
-        self.idle_publish = bool(self.get_parameter("idle_publish").value)
-        self.settle_s = float(self.get_parameter("settle_s").value)
-        if not (math.isfinite(self.settle_s) and self.settle_s >= 0.0):
-            raise ValueError(f"settle_s must be >= 0 s, got {self.settle_s}")
+        self.p = declare(self, SCHEMA, self._apply)
+        self.variability = Variability.from_params(section(self.p, "variability"))
+        self.rate_hz = self.p["rate_hz"]
+        self.idle_demonstrator = self.p["demonstrator"]
         self._rng = np.random.default_rng()
         self._demo = None            # the demonstration being streamed
         self._demo_start_ns = 0
@@ -70,6 +59,13 @@ class GloveNode(CellNode):
         self.create_service(StartDemonstration, "/glove/start_demonstration", self._on_start)
         self.create_timer(1.0 / self.rate_hz, self._on_timer)
 
+    def _apply(self, name: str, value) -> None:
+        """A dynamic parameter changed: it takes effect at the next sample or demonstration."""
+        if name.startswith("variability."):
+            self.variability = Variability.from_params(section(self.p, "variability"))
+        elif name == "demonstrator":
+            self.idle_demonstrator = value
+
     def _on_start(self, request, response):
         if self._demo is not None:
             response.accepted = False
@@ -78,19 +74,18 @@ class GloveNode(CellNode):
         # demonstrator 0 in a request = this node's `demonstrator` parameter
         demonstrator = int(request.demonstrator) or self.idle_demonstrator
         try:
-            demo = generate_demonstration(
-                request.grasp_type, request.object_name,
-                TablePose(request.from_pose.x, request.from_pose.y, request.from_pose.phi),
-                TablePose(request.to_pose.x, request.to_pose.y, request.to_pose.phi),
-                demonstrator, int(request.seed), self.variability, self.rate_hz)
+            from_pose = limits.table_pose("from_pose", table_pose(request.from_pose))
+            to_pose = limits.table_pose("to_pose", table_pose(request.to_pose))
+            demo = generate_demonstration(request.grasp_type, request.object_name, from_pose, to_pose,
+                                          demonstrator, int(request.seed), self.variability, self.rate_hz)
         except ValueError as exc:
-            self.get_logger().error(f"StartDemonstration rejected: {exc}")
+            self.get_logger().warning(f"StartDemonstration refused: {exc}")
             response.accepted, response.message = False, str(exc)
             return response
         self._count += 1
         self._demo, self._next = demo, 0
         # A new person puts the glove on: their resting hand streams for a while first.
-        settle_ns = 0 if demonstrator == self.idle_demonstrator else int(self.settle_s * 1e9)
+        settle_ns = 0 if demonstrator == self.idle_demonstrator else int(self.p["settle_s"] * 1e9)
         self.idle_demonstrator = demonstrator
         self._demo_start_ns = max(self.get_clock().now().nanoseconds, self._last_ns + 1) + settle_ns
         demo_id = f"glove-{self._count}-{demo.grasp_type}-{demo.object_name}-d{demonstrator}-s{demo.seed}"
@@ -111,7 +106,7 @@ class GloveNode(CellNode):
         now_ns = self.get_clock().now().nanoseconds
         demo = self._demo
         if demo is None or now_ns < self._demo_start_ns:  # resting (or a new wearer settling)
-            if self.idle_publish and now_ns > self._last_ns:
+            if self.p["idle_publish"] and now_ns > self._last_ns:
                 joints, pos, quat = rest_samples(self.idle_demonstrator, self.variability, 1, self._rng)
                 self._publish(now_ns, joints[0], pos[0], quat[0])
             return
@@ -129,9 +124,9 @@ class GloveNode(CellNode):
     def _publish(self, stamp_ns: int, joints, pos, quat) -> None:
         stamp = _time_msg(stamp_ns)
         js = JointState(name=list(SENSOR_NAMES), position=joints.tolist())
-        js.header.stamp, js.header.frame_id = stamp, self.frame_id
+        js.header.stamp, js.header.frame_id = stamp, self.p["frame_id"]
         pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp, self.frame_id
+        pose.header.stamp, pose.header.frame_id = stamp, self.p["frame_id"]
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in pos)
         o = pose.pose.orientation
         o.x, o.y, o.z, o.w = (float(v) for v in quat)

@@ -1,51 +1,51 @@
 """Node `hand_sim`: the MuJoCo cell (pbd_grasp.sim.HandSimulator) behind ROS topics and services.
 
-Lockstep protocol (one episode per /hand_sim/execute_grasp):
-1. reset the scene (last ResetScene/MoveObject state, target = plan.object_name), place the hand on
-   the plan's approach for the believed pose plan.object_pose (precision: retract), publish the plan
-   on /hand/episode (latched);
-2. publish /hand/joint_states + /hand/tactile + /clock for tick 0 (no command within
-   start_timeout_s -> FAILED result);
-3. on /hand/effort_command with tick == current tick and the episode's plan_id: apply, step 1 ms,
-   publish the next state. The current state is re-sent every resend_s while its command is missing
-   (a lost state or command costs one re-send, not the loop); no matching command within
-   tick_timeout_s -> hold the last command, step, count a timeout. `realtime:=true` publishes the
-   state of tick k at wall time start + k ms (start = the first command), at once when behind:
-   stalls are caught up, never skipped; the node waits in its wait set, never sleeps in a callback;
-4. after plan.duration of simulated time: evaluate, publish /grasp/result, go idle.
-The 1 kHz path runs on a FastLane (pbd_grasp.nodes.lockstep); services, the camera timer and the
-rest on the executor. Camera images (/camera/image_raw, /camera/camera_info) are rendered at
-camera_rate_hz while idle.
+One episode per /hand_sim/execute_grasp: the scene is reset (last ResetScene/MoveObject state, target =
+plan.object_name), the hand is placed on the plan's approach for the believed pose plan.object_pose
+(precision: retracted), the plan goes out on /hand/episode (latched), then the lockstep protocol of
+pbd_grasp.lockstep runs at 1 kHz of simulated time (`realtime:=true` paces it to the wall clock) until
+plan.duration; the result (outcome, quality, contacts) goes out on /grasp/result. The 1 kHz path runs on
+a FastLane (pbd_grasp.ros.lockstep_io); services, the camera timer and the rest on the executor.
+Camera images (/camera/image_raw, /camera/camera_info) are rendered at camera_rate_hz while idle.
+Bad requests are refused with the reason (logged once); bad commands are dropped, counted and reported
+in /diagnostics (the last good command is held).
 """
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
 import numpy as np
-from geometry_msgs.msg import Point, Pose, Vector3
-from sensor_msgs.msg import CameraInfo, Image
-
-from pbd_grasp.core_types import FAILED, Approach, ObjectPlacement, TablePose
-from pbd_grasp.execution import approach_object, plan_from_msg
-from pbd_grasp.nodes.cell_node import CellNode, run_node
-from pbd_grasp.nodes.lockstep import SLOW_PERIOD_S, SPIN_S, FastLane, StatePublisher, checked_spin_s
-from pbd_grasp.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP
-from pbd_grasp.sim import JOINT_NAMES, PAD_NAMES, HandSimulator, SimParams
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from pbd_grasp_msgs.msg import Contact, GraspPlan, GraspResult, HandCommand
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
+from sensor_msgs.msg import CameraInfo, Image
 
-TICK_S = 0.001
-LATE_S = 0.0005  # realtime: a command later than this after its state's release time is late [s]
+from pbd_grasp import limits, lockstep
+from pbd_grasp.execution import approach_object
+from pbd_grasp.lockstep import Pacer, PacerSettings
+from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
+from pbd_grasp.parameters.hand_sim import SCHEMA
+from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
+from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
+from pbd_grasp.ros.parameters import declare
+from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP, STATUS
+from pbd_grasp.sim import HandSimulator, SimParams
+from pbd_grasp.vocabulary import FAILED, HAND_DOF_NAMES, PLACED, TICK_NS, TICK_S, ObjectPlacement, TablePose, set_stamp
+
+DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics while the node runs [s]
 
 
-def _stamp(msg_header, tick: int) -> None:
-    msg_header.stamp.sec, msg_header.stamp.nanosec = divmod(tick * 1_000_000, 1_000_000_000)
-
-
-def _pose(p) -> TablePose:
-    return TablePose(float(p.x), float(p.y), float(p.phi))
+def command_order(names) -> tuple[int, ...] | None:
+    """Indices that put a HandCommand's efforts in HAND_DOF_NAMES order: () for the standard order or
+    no names (by position), a permutation for the same names in another order, None otherwise."""
+    names = tuple(names)
+    if not names or names == HAND_DOF_NAMES:
+        return ()
+    if sorted(names) != sorted(HAND_DOF_NAMES):
+        return None
+    return tuple(names.index(n) for n in HAND_DOF_NAMES)
 
 
 class HandSimNode(CellNode):
@@ -53,206 +53,204 @@ class HandSimNode(CellNode):
 
     def __init__(self) -> None:
         super().__init__("hand_sim")
-        p = {name: self.declare_parameter(name, default).value for name, default in (
-            ("realtime", False), ("start_timeout_s", 10.0), ("tick_timeout_s", 0.05),
-            ("resend_s", 0.02), ("camera_rate_hz", 1.0), ("camera_width", 640), ("camera_height", 480),
-            ("snapshot_dir", ""), ("variant", "primitive"),
-            ("object_names", ["rice_box", "zip_disc_box", "mug", "bottle", "orange"]),
-            ("object_poses", [-0.25, 0.12, 0.3, 0.05, 0.22, -0.4, 0.28, 0.15, 1.2, -0.28, -0.15, 0.0,
-                              0.30, -0.12, 0.0]),
-            ("arm_base_m", list(SimParams.arm_base_m)), ("reach_m", SimParams.reach_m),
-            ("breakaway_force_n", SimParams.breakaway_force_n), ("spin_s", SPIN_S))}
-        self.p = p
-        p["spin_s"] = checked_spin_s(p["spin_s"])
-        for key in ("start_timeout_s", "tick_timeout_s", "resend_s"):
-            if not (math.isfinite(p[key]) and p[key] > 0):
-                raise ValueError(f"{key} must be > 0 [s], got {p[key]}")
-        poses = np.asarray(p["object_poses"], dtype=float).reshape(-1, 3)
-        if len(poses) != len(p["object_names"]):
-            raise ValueError("object_poses must hold x, y, phi for each of object_names")
-        self.objects = [ObjectPlacement(n, TablePose(*map(float, xyz)))
-                        for n, xyz in zip(p["object_names"], poses)]
-        params = SimParams(arm_base_m=tuple(p["arm_base_m"]), reach_m=float(p["reach_m"]),
-                           breakaway_force_n=float(p["breakaway_force_n"]))
+        self.p = declare(self, SCHEMA, self._apply)
+        p = self.p
+        self._writable_snapshot_dir(p["snapshot_dir"])
+        poses = np.reshape(p["object_poses"], (-1, 3))
+        self.objects = [ObjectPlacement(n, TablePose(*map(float, xyz))) for n, xyz in zip(p["object_names"], poses)]
+        params = SimParams(arm_base_m=tuple(p["arm_base_m"]), reach_m=p["reach_m"],
+                           breakaway_force_n=p["breakaway_force_n"])
         self.sim = HandSimulator(self.objects, p["variant"], params=params)
+        self.pacer = Pacer(self._pacer_settings())
 
-        self.state_out = StatePublisher(self, JOINT_NAMES, PAD_NAMES)
+        self.state_out = StatePublisher(self)
         self.episode_pub = self.create_publisher(GraspPlan, "/hand/episode", LATCHED)
         self.result_pub = self.create_publisher(GraspResult, "/grasp/result", EVENTS)
         self.image_pub = self.create_publisher(Image, "/camera/image_raw", CAMERA)
         self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", CAMERA)
-        self.cmd_sub = self.create_subscription(HandCommand, "/hand/effort_command", self._on_command,
-                                                LOCKSTEP)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
+        self.cmd_sub = self.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
         self.create_service(ResetScene, "/hand_sim/reset_scene", self._reset_scene)
         self.create_service(MoveObject, "/hand_sim/move_object", self._move_object)
         self.create_service(PlaceHand, "/hand_sim/place_hand", self._place_hand)
         self.create_service(ExecuteGrasp, "/hand_sim/execute_grasp", self._execute_grasp)
-        if p["camera_rate_hz"] > 0:
-            self.create_timer(1.0 / p["camera_rate_hz"], self._publish_camera)
+        self._camera_timer = None
+        self._start_camera()
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
 
         self.plan: GraspPlan | None = None
-        self.n_ticks = 0
-        self.started = False
-        self.timeouts = 0
-        self.resends = 0
-        self.late_ticks = 0  # realtime: commands later than LATE_S after their state's release
-        self.rejected = 0
+        self.rejected = 0  # commands dropped since start (bad efforts or joint names)
+        self.last_rejection = ""
+        self._errors = RateLimitedLog(self.get_logger())
         self._torque = np.zeros(4)
-        self._release_s: float | None = None  # realtime: perf_counter when the held state is due
-        self._tick_sent_s = 0.0  # perf_counter when the current tick's state first went out [s]
         self._episode_wall = 0.0
-        self._pace_origin = 0.0
         self.get_logger().info(f"hand_sim ready: {self.sim.names} ({self.sim.variant})")
 
+    # ------------------------------------------------------------------ parameters
+    def _pacer_settings(self) -> PacerSettings:
+        p = self.p
+        return PacerSettings(p["start_timeout_s"], p["tick_timeout_s"], p["resend_s"], p["realtime"])
+
+    def _apply(self, name: str, value) -> None:
+        """A dynamic parameter changed (ros2 param set): make it take effect."""
+        if name in ("start_timeout_s", "tick_timeout_s", "resend_s", "realtime") and self.plan is None:
+            self.pacer.settings = self._pacer_settings()
+        elif name == "camera_rate_hz":
+            self._start_camera()
+        elif name == "snapshot_dir":
+            self._writable_snapshot_dir(value)
+
+    def _writable_snapshot_dir(self, folder: str) -> None:
+        if folder:
+            try:
+                Path(folder).mkdir(parents=True, exist_ok=True)
+                probe = Path(folder) / ".hand_sim_write_test"
+                probe.touch()
+                probe.unlink()
+            except OSError as exc:
+                raise ValueError(f"parameter 'snapshot_dir' {folder!r} is not a writable folder: {exc}") from None
+
+    def _start_camera(self) -> None:
+        if self._camera_timer is not None:
+            self.destroy_timer(self._camera_timer)
+            self._camera_timer = None
+        if self.p["camera_rate_hz"] > 0:
+            self._camera_timer = self.create_timer(1.0 / self.p["camera_rate_hz"], self._publish_camera)
+
     # ------------------------------------------------------------------ services
+    def _refuse(self, service: str, res, exc: Exception, field: str = "success"):
+        setattr(res, field, False)
+        res.message = str(exc)
+        self.get_logger().warning(f"{service} refused: {exc}")
+        return res
+
     def _reset_scene(self, req, res):
         try:
             if len(req.object_names) != len(req.poses):
-                raise ValueError("object_names and poses differ in length")
-            objects = [ObjectPlacement(n, _pose(p)) for n, p in zip(req.object_names, req.poses)]
+                raise ValueError(f"object_names ({len(req.object_names)}) and poses ({len(req.poses)}) differ "
+                                 "in length")
+            objects = [ObjectPlacement(n, table_pose(p)) for n, p in zip(req.object_names, req.poses)]
+            self.sim.validate(objects, req.variant or self.sim.variant, req.target or None)
             self._abort("scene reset")
             self.sim.reset(objects, req.variant or self.sim.variant, req.target or None)
             self.objects = objects
-            res.success, res.message = True, f"scene {self.sim.names}, target {self.sim.target}"
         except ValueError as exc:
-            res.success, res.message = False, str(exc)
-            self.get_logger().error(f"reset_scene refused: {exc}")
+            return self._refuse("reset_scene", res, exc)
+        res.success, res.message = True, f"scene {self.sim.names}, target {self.sim.target}"
         return res
 
     def _move_object(self, req, res):
         try:
-            pose = _pose(req.pose)
+            pose = table_pose(req.pose)
+            moved = [ObjectPlacement(o.name, pose if o.name == req.object_name else o.pose) for o in self.objects]
+            if req.object_name not in self.sim.names:
+                raise ValueError(f"object {req.object_name!r} is not in the scene {list(self.sim.names)}")
+            self.sim.validate(moved, self.sim.variant, self.sim.target)
             self.sim.move_object(req.object_name, pose)
-            self.objects = [ObjectPlacement(o.name, pose if o.name == req.object_name else o.pose)
-                            for o in self.objects]
-            res.success, res.message = True, f"{req.object_name} at {pose}"
+            self.objects = moved
         except ValueError as exc:
-            res.success, res.message = False, str(exc)
-            self.get_logger().error(f"move_object refused: {exc}")
+            return self._refuse("move_object", res, exc)
+        res.success, res.message = True, f"{req.object_name} at {pose}"
         return res
 
     def _place_hand(self, req, res):
+        if self.plan is not None:
+            return self._refuse("place_hand", res, ValueError(f"episode '{self.plan.plan_id}' is running"))
         try:
-            a = req.approach
-            outcome = self.sim.place_hand(Approach(a.theta, a.phi, a.psi, a.standoff), np.asarray(req.preshape),
-                                          _pose(req.believed_pose) if req.use_believed_pose else None)
-            pos, quat = self.sim.palm_pose()
-            res.hand_pose = Pose()
-            res.hand_pose.position = Point(x=pos[0], y=pos[1], z=pos[2])
-            (res.hand_pose.orientation.w, res.hand_pose.orientation.x, res.hand_pose.orientation.y,
-             res.hand_pose.orientation.z) = map(float, quat)
-            res.success, res.outcome, res.message = outcome == "ok", outcome, ""
+            believed = table_pose(req.believed_pose) if req.use_believed_pose else None
+            outcome = self.sim.place_hand(approach(req.approach), tuple(req.preshape), believed)
         except ValueError as exc:
-            res.success, res.outcome, res.message = False, "", str(exc)
-            self.get_logger().error(f"place_hand refused: {exc}")
+            res.outcome = ""
+            return self._refuse("place_hand", res, exc)
+        pos, quat = self.sim.palm_pose()
+        res.hand_pose = Pose(position=Point(x=float(pos[0]), y=float(pos[1]), z=float(pos[2])),
+                             orientation=Quaternion(w=float(quat[0]), x=float(quat[1]), y=float(quat[2]),
+                                                    z=float(quat[3])))
+        res.success, res.outcome = outcome == PLACED, outcome
+        res.message = "placed just before contact" if res.success else self.sim.placement_message
         return res
 
     def _execute_grasp(self, req, res):
         plan_msg = req.plan
         try:
-            plan = plan_from_msg(plan_msg)
             if self.plan is not None:
                 raise ValueError(f"episode '{self.plan.plan_id}' is still running")
-            self.sim.reset(self.objects, plan_msg.object_variant or self.sim.variant,
-                           plan_msg.object_name or None)
+            plan = plan_from_msg(plan_msg)
+            variant = plan_msg.object_variant or self.sim.variant
+            self.sim.validate(self.objects, variant, plan.object_name)
+            self.sim.reset(self.objects, variant, plan.object_name)
             placed = approach_object(self.sim, plan)
         except ValueError as exc:
-            res.accepted, res.message = False, str(exc)
-            self.get_logger().error(f"execute_grasp refused: {exc}")
-            return res
-        self.plan, self.timeouts, self.started = plan_msg, 0, False
-        self.resends = self.late_ticks = 0
+            return self._refuse("execute_grasp", res, exc, "accepted")
+        self.plan = plan_msg
         self._episode_wall = time.perf_counter()
         res.accepted = True
-        if placed != "ok":
-            res.message = f"approach discarded: {placed}"
+        if placed != PLACED:
+            res.message = f"approach discarded: {placed} ({self.sim.placement_message})"
             self._finish(placed, res.message)
             return res
-        self.n_ticks = int(round(plan.duration_s / TICK_S))
+        self.pacer.settings = self._pacer_settings()
         self._torque[:] = 0.0
-        self._release_s = None
+        self.pacer.begin(int(round(plan.scheme.duration_s / TICK_S)))
         self.episode_pub.publish(plan_msg)
-        self._publish_state()
-        res.message = f"episode '{plan_msg.plan_id}' started: {self.n_ticks} ticks"
+        self._publish_state(self.sim.state())
+        res.message = f"episode '{plan_msg.plan_id}' started: {self.pacer.n_ticks} ticks"
         self.get_logger().info(res.message)
         return res
 
     # ------------------------------------------------------------------ lockstep
-    def _publish_state(self) -> None:
-        state = self.sim.state()
+    def _publish_state(self, state) -> None:
         self.state_out.publish(state.tick, state.joint_positions_rad, state.tactile_n)
-        self._tick_sent_s = self.state_out.published_wall_s
+        self.pacer.sent()
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        self.last_rejection = reason
+        self._errors.error(f"effort command dropped ({self.rejected} so far), holding the last one: {reason}")
 
     def _on_command(self, msg: HandCommand) -> None:
-        if self.plan is None or msg.tick != self.sim.tick or msg.plan_id != self.plan.plan_id:
+        if self.plan is None or msg.plan_id != self.plan.plan_id:
+            self.pacer.foreign_command()
+            return
+        if not self.pacer.command(msg.tick):
             return
         effort = msg.effort
-        if len(effort) != 4 or not math.isfinite(sum(effort)):
-            self.rejected += 1
-            if self.rejected <= 5 or self.rejected % 1000 == 0:
-                self.get_logger().error(f"effort command rejected (need 4 finite torques [N m]): "
-                                        f"{list(effort)!r}; holding the last one ({self.rejected} so far)")
-            effort = self._torque
-        now = time.perf_counter()
-        if not self.started:
-            self.started = True
-            self._pace_origin = now
-        elif self.p["realtime"] and now - self._due_s(self.sim.tick) > LATE_S:
-            self.late_ticks += 1
-        self._torque[:] = effort
-        self._advance(now)
-
-    def _due_s(self, tick: int) -> float:
-        """Realtime: perf_counter time [s] at which the state of `tick` is released."""
-        return self._pace_origin + tick * TICK_S
-
-    def _advance(self, now: float) -> None:
-        """Step with the current torque; publish the next state now or, in realtime mode when ahead
-        of the wall clock, at its release time (see `poll`)."""
-        self.sim.step(self._torque)
-        if self.sim.diverged or self.sim.tick >= self.n_ticks:
-            self._finish(None, "")
-        elif self.p["realtime"] and self._due_s(self.sim.tick) > now:
-            self._release_s = self._due_s(self.sim.tick)
+        order = command_order(msg.joint_names)
+        why = limits.efforts(effort) if order is not None else f"joint_names {list(msg.joint_names)} are not " \
+                                                                 f"{list(HAND_DOF_NAMES)}"
+        if why:
+            self._reject(why)
+        elif order:
+            self._torque[:] = [effort[i] for i in order]
         else:
-            self._publish_state()
+            self._torque[:] = effort
+        self._advance()
+
+    def _advance(self) -> None:
+        """Step with the current torque; then publish the next state, hold it (real time) or finish."""
+        state = self.sim.step(self._torque)
+        if self.sim.diverged:
+            self._finish(None, "")
+            return
+        action = self.pacer.stepped()
+        if action == lockstep.FINISHED:
+            self._finish(None, "")
+        elif action == lockstep.PUBLISH:
+            self._publish_state(state)
 
     def poll(self) -> None:
-        """The time-driven part of the loop, run after every wake-up: release a held realtime state,
-        re-send the current state while its command is missing, time out, start timeout."""
-        if self.plan is None:
+        """The time-driven part of the loop, run after every wake-up (pbd_grasp.lockstep.Pacer.poll)."""
+        action = self.pacer.poll()
+        if action == lockstep.NOTHING:
             return
-        now = time.perf_counter()
-        if self._release_s is not None:
-            if now >= self._release_s:
-                self._release_s = None
-                self._publish_state()
-            return
-        waited = now - self.state_out.published_wall_s
-        if not self.started and now - self._episode_wall > self.p["start_timeout_s"]:
-            self._finish(FAILED, f"no effort command within start_timeout_s = "
-                                 f"{self.p['start_timeout_s']} s")
-        elif self.started and now - self._tick_sent_s > self.p["tick_timeout_s"]:
-            self.timeouts += 1  # hold the last command
-            self._advance(now)
-        elif waited > self.p["resend_s"]:
-            self.resends += 1
+        if action == lockstep.PUBLISH:
+            self._publish_state(self.sim.state())
+        elif action == lockstep.RESEND:
             self.state_out.republish()  # the state or its command was lost (or not yet subscribed)
-
-    @property
-    def holding_release(self) -> bool:
-        """Realtime: the next state is held until its release time (the loop paces to it)."""
-        return self._release_s is not None
-
-    def wait_s(self) -> float:
-        """How long the loop may wait for a message before `poll` has work [s] (<= SLOW_PERIOD_S)."""
-        if self.plan is None:
-            return SLOW_PERIOD_S
-        now = time.perf_counter()
-        if self._release_s is not None:
-            return min(max(self._release_s - now, 0.0), SLOW_PERIOD_S)
-        sent = self.state_out.published_wall_s
-        return min(max(sent + self.p["resend_s"] - now, 0.0), SLOW_PERIOD_S)
+        elif action == lockstep.TIMEOUT:
+            self._advance()  # on the last command
+        elif action == lockstep.START_TIMEOUT:
+            self._finish(FAILED, f"no effort command within start_timeout_s = {self.p['start_timeout_s']} s")
 
     def _abort(self, why: str) -> None:
         if self.plan is not None:
@@ -261,6 +259,7 @@ class HandSimNode(CellNode):
     def _finish(self, outcome: str | None, message: str) -> None:
         """Evaluate (unless `outcome` is given), publish the GraspResult, go idle."""
         plan, self.plan = self.plan, None
+        self.pacer.end()
         result = GraspResult(plan_id=plan.plan_id, object_name=plan.object_name,
                              barrett_grasp=plan.barrett_grasp, approach=plan.approach)
         if outcome is None:
@@ -268,25 +267,24 @@ class HandSimNode(CellNode):
             outcome, message = evaluation.outcome, evaluation.message
             result.epsilon_l1, result.volume_l1 = evaluation.epsilon_l1, evaluation.volume_l1
             result.grasp_force = evaluation.grasp_force_n
-            result.contacts = [
+            c = evaluation.contacts
+            result.contacts = [] if c is None else [
                 Contact(position=Point(x=p[0], y=p[1], z=p[2]), normal=Vector3(x=n[0], y=n[1], z=n[2]),
                         friction=float(mu), normal_force=float(f), hand_body=b)
-                for p, n, mu, f, b in zip(evaluation.contacts.positions_m.tolist(),
-                                          evaluation.contacts.normals.tolist(), evaluation.contacts.mu,
-                                          evaluation.contacts.normal_force_n, evaluation.contacts.bodies)
-            ] if evaluation.contacts is not None else []
+                for p, n, mu, f, b in zip(c.positions_m.tolist(), c.normals.tolist(), c.mu, c.normal_force_n,
+                                          c.bodies)]
             self._snapshot(plan.plan_id)
         state = self.sim.state()
+        pacer = self.pacer
         result.outcome, result.message = outcome, message
         result.final_joint_angles = state.q_rad.tolist()
         result.sim_time, result.wall_time = state.time_s, time.perf_counter() - self._episode_wall
-        result.timeouts = self.timeouts
-        _stamp(result.header, state.tick)
+        result.timeouts = pacer.timeouts
+        set_stamp(result.header.stamp, state.tick * TICK_NS)
         self.result_pub.publish(result)
-        late = f", {self.late_ticks} late ticks (> {LATE_S * 1e3} ms)" if self.p["realtime"] else ""
+        late = f", {pacer.late_ticks} late ticks (> {lockstep.LATE_S * 1e3} ms)" if pacer.settings.realtime else ""
         self.get_logger().info(f"episode '{plan.plan_id}': {outcome} (epsilon {result.epsilon_l1:.4f}, "
-                               f"{self.timeouts} tick timeouts, {self.resends} state re-sends{late}) "
-                               f"{message}")
+                               f"{pacer.timeouts} tick timeouts, {pacer.resends} state re-sends{late}) {message}")
 
     def _snapshot(self, plan_id: str) -> None:
         folder = self.p["snapshot_dir"]
@@ -295,24 +293,36 @@ class HandSimNode(CellNode):
         try:
             Path(folder).mkdir(parents=True, exist_ok=True)
             self.sim.snapshot_png(Path(folder) / f"{plan_id or 'grasp'}.png")
-        except Exception as exc:  # a failed snapshot must not stop the cell
+        except Exception as exc:  # noqa: BLE001 - a failed snapshot must not stop the cell
             self.get_logger().error(f"snapshot failed: {exc}")
+
+    def _publish_diagnostics(self) -> None:
+        pacer = self.pacer
+        level = DiagnosticStatus.WARN if self.rejected or pacer.future_commands else DiagnosticStatus.OK
+        status = DiagnosticStatus(name="hand_sim", hardware_id="barrett_hand_sim", level=level,
+                                  message="episode running" if self.plan is not None else "idle")
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ("plan_id", self.plan.plan_id if self.plan is not None else ""), ("tick", pacer.tick),
+            ("rejected_commands", self.rejected), ("last_rejection", self.last_rejection),
+            ("stale_commands", pacer.stale_commands), ("future_commands", pacer.future_commands),
+            ("tick_timeouts", pacer.timeouts), ("state_resends", pacer.resends))]
+        diag = DiagnosticArray(status=[status])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(diag)
 
     # ------------------------------------------------------------------ camera
     def _publish_camera(self) -> None:
         if self.plan is not None:
             return  # rendering takes ~10-30 ms: never inside the lockstep loop
-        w, h = int(self.p["camera_width"]), int(self.p["camera_height"])
+        w, h = self.p["camera_width"], self.p["camera_height"]
         try:
             rgb = self.sim.render("table_cam", w, h)
-        except Exception as exc:  # no GL: keep the node alive, say why once in a while
+        except Exception as exc:  # noqa: BLE001 - no GL: keep the node alive, say why once in a while
             self.get_logger().error(f"camera rendering failed: {exc}", throttle_duration_sec=30.0)
             return
-        info = self.sim.camera_info("table_cam", w, h)
-        stamp = self.get_clock().now().to_msg()
+        k = self.sim.camera_info("table_cam", w, h)["K"]
         image = Image(height=h, width=w, encoding="rgb8", step=3 * w, data=rgb.tobytes())
-        image.header.stamp, image.header.frame_id = stamp, "table_cam_optical"
-        k = info["K"]
+        image.header.stamp, image.header.frame_id = self.get_clock().now().to_msg(), "table_cam_optical"
         cam = CameraInfo(height=h, width=w, distortion_model="plumb_bob", d=[0.0] * 5,
                          k=k.reshape(-1).tolist(), r=np.eye(3).reshape(-1).tolist(),
                          p=np.hstack([k, np.zeros((3, 1))]).reshape(-1).tolist())
@@ -323,14 +333,15 @@ class HandSimNode(CellNode):
 
 def _fast_lane_spin(node: HandSimNode, executor):
     """Idle: services and camera through the executor; during an episode the commands through the
-    fast lane, then the lockstep/real-time bookkeeping."""
+    fast lane, then the protocol's time-driven part."""
     lane = FastLane([node.cmd_sub], executor, spin_s=node.p["spin_s"])
 
     def spin() -> None:
         if node.plan is None:
+            lane.spin_s = node.p["spin_s"]
             executor.spin_once(timeout_sec=0.05)
         else:
-            lane.spin_once(node.wait_s(), paced=node.holding_release)
+            lane.spin_once(node.pacer.wait_s(), paced=node.pacer.holding)
             node.poll()
 
     return spin

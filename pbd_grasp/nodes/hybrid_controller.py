@@ -1,44 +1,36 @@
 """Node `hybrid_controller`: the hybrid force/position law (pbd_grasp.control) at 1 kHz in lockstep.
 
-Subscribes /hand/joint_states + /hand/tactile (one pair per simulated 1 ms tick, matched by stamp),
-answers each pair with /hand/effort_command for that tick; resets to each plan on /hand/episode;
-publishes /controller/status and /diagnostics at status_rate_hz; a wall-clock watchdog sends the safe
-command when states stop arriving during an episode. Nothing is allocated or logged per tick beyond
-the message conversion rclpy itself does. During an episode the two state topics are served by a
-FastLane (pbd_grasp.nodes.lockstep), the rest (plans, results, timers) by the executor.
+Subscribes /hand/joint_states + /hand/tactile (one pair per simulated 1 ms tick, paired by stamp with
+pbd_grasp.lockstep.StatePairing), answers each pair with /hand/effort_command for that tick; resets to
+each plan on /hand/episode; publishes /controller/status and /diagnostics at status_rate_hz; a
+wall-clock watchdog sends the safe command when states stop arriving during an episode. Nothing is
+logged per tick; per tick the node converts the two messages, steps the law and fills one reused
+HandCommand. During an episode the two state topics are served by a FastLane
+(pbd_grasp.ros.lockstep_io), the rest (plans, results, timers) by the executor.
 """
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
+from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
+from pbd_grasp import lockstep
 from pbd_grasp.control import ControllerParams, HybridController
-from pbd_grasp.execution import EpisodeLog, controller_setup, plan_from_msg
+from pbd_grasp.execution import EpisodeLog, controller_setup
+from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
 from pbd_grasp.nodes.cell_node import CellNode, run_node
-from pbd_grasp.nodes.lockstep import SLOW_PERIOD_S, SPIN_S, FastLane, checked_spin_s, doubles
-from pbd_grasp.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
-from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
+from pbd_grasp.parameters.hybrid_controller import SCHEMA
+from pbd_grasp.ros.lockstep_io import FastLane, doubles
+from pbd_grasp.ros.messages import plan_from_msg
+from pbd_grasp.ros.parameters import declare
+from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
+from pbd_grasp.vocabulary import ACTUATED_JOINTS, FAILED, HAND_DOF_NAMES, SETTLED, TICK_S, WATCHDOG, set_stamp, stamp_ns
 
-ACTUATED_JOINTS = ("spread", "f1_proximal", "f2_proximal", "f3_proximal")
-COMMAND_JOINTS = ["spread", "f1", "f2", "f3"]
 TIMING_WINDOW = 2048  # update-time samples kept for p50/p99
-PAIR_SLOTS = 8  # ticks of joint-state and tactile halves kept for pairing by stamp
-TICK_NS = 1_000_000  # one simulated tick [ns]
-
-
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def _param_value(value):
-    return value.reshape(-1).tolist() if isinstance(value, np.ndarray) else value
 
 
 class HybridControllerNode(CellNode):
@@ -46,54 +38,25 @@ class HybridControllerNode(CellNode):
 
     def __init__(self) -> None:
         super().__init__("hybrid_controller")
-        defaults = ControllerParams()
-        for f in fields(ControllerParams):
-            # dynamic typing: YAML may write 1 for 1.0; ControllerParams checks types and ranges
-            self.declare_parameter(f.name, _param_value(getattr(defaults, f.name)),
-                                   ParameterDescriptor(dynamic_typing=True))
-        self.declare_parameter("default_force_setpoint_n", 5.0)
-        self.declare_parameter("status_rate_hz", 10.0)
-        self.declare_parameter("spin_s", SPIN_S)
-        self.spin_s = checked_spin_s(self.get_parameter("spin_s").value)
-        self.declare_parameter("episode_log_dir", "")
-        self.declare_parameter("episode_log_max_s", 60.0)
-        self.log_dir = str(self.get_parameter("episode_log_dir").value)
-        self.log_max_ticks = int(float(self.get_parameter("episode_log_max_s").value) / 1e-3)
-        values = {f.name: self.get_parameter(f.name).value for f in fields(ControllerParams)}
-        self.params = ControllerParams.from_dict(values)  # ValueError names the parameter
-        self.default_force_n = float(self.get_parameter("default_force_setpoint_n").value)
-        if not (math.isfinite(self.default_force_n) and self.default_force_n > 0):
-            raise ValueError(f"default_force_setpoint_n must be > 0, got {self.default_force_n}")
-        status_rate = float(self.get_parameter("status_rate_hz").value)
-        if not (math.isfinite(status_rate) and status_rate > 0):
-            raise ValueError(f"status_rate_hz must be > 0, got {status_rate}")
-
+        self.p = declare(self, SCHEMA, self._apply)
+        self.params = ControllerParams.from_dict(self.p)
         self.law = HybridController(self.params)
+        self.pairing = StatePairing()
         self.plan_id = ""
         self.episode_active = False
-        self._n_ticks = 0  # ticks of the running episode (0 = unknown)
         self._log: EpisodeLog | None = None
         self._log_rows = 0
         self._q = np.zeros(4)
         self._tactile = np.zeros(3)
-        # Halves of the state pairs by slot tick % PAIR_SLOTS: stamp [ns] and values, so a pair
-        # completes whatever order its halves (and their neighbours') arrive in.
-        self._js_ns = [-1] * PAIR_SLOTS
-        self._js_q: list[tuple] = [()] * PAIR_SLOTS  # (4,) spread, f1, f2, f3 [rad]
-        self._tac_ns = [-1] * PAIR_SLOTS
-        self._tac_f: list[tuple] = [()] * PAIR_SLOTS  # (3,) pad forces [N]
-        self._tac_tick = [0] * PAIR_SLOTS
-        self._done_ns = -1  # stamp of the last state the law stepped on [ns]
-        self._tick = 0
         self._js_names: list[str] = []
         self._js_index = [0, 0, 0, 0]
         self._update_s = np.zeros(TIMING_WINDOW)
         self._n_updates = 0
         self._reported_phase = ""
-        self._last_rejection_logged = 0
+        self._reported_rejections = 0
 
         self._cmd_msg = HandCommand()
-        self._cmd_msg.joint_names = COMMAND_JOINTS
+        self._cmd_msg.joint_names = list(HAND_DOF_NAMES)
         self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
         self.status_pub = self.create_publisher(ControllerStatus, "/controller/status", STATUS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
@@ -102,14 +65,22 @@ class HybridControllerNode(CellNode):
             self.create_subscription(TactileArray, "/hand/tactile", self._on_tactile, LOCKSTEP))
         self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
         self.create_subscription(GraspResult, "/grasp/result", self._on_result, EVENTS)
-        self.create_timer(1.0 / status_rate, self._publish_status)
+        self._status_timer = self.create_timer(1.0 / self.p["status_rate_hz"], self._publish_status)
         self.create_timer(min(0.01, self.params.watchdog_s / 4), self._check_watchdog)
         self.get_logger().info("hybrid_controller ready (waiting for a plan on /hand/episode)")
+
+    def _apply(self, name: str, value) -> None:
+        """A dynamic parameter changed: the law's take effect at the next plan, the rate at once."""
+        if name == "status_rate_hz":
+            self.destroy_timer(self._status_timer)
+            self._status_timer = self.create_timer(1.0 / value, self._publish_status)
+        else:
+            self.params = ControllerParams.from_dict(self.p)
 
     # ------------------------------------------------------------------ episode
     def _on_plan(self, plan: GraspPlan) -> None:
         try:
-            params, setpoints = controller_setup(plan_from_msg(plan), self.params, self.default_force_n)
+            params, setpoints = controller_setup(plan_from_msg(plan), self.params, self.p["default_force_setpoint_n"])
         except ValueError as exc:
             self.get_logger().error(f"plan '{plan.plan_id}' refused: {exc}")
             return
@@ -118,18 +89,17 @@ class HybridControllerNode(CellNode):
         self.plan_id = plan.plan_id
         self._cmd_msg.plan_id = plan.plan_id
         self.episode_active = True
-        self._n_ticks = int(round(plan.duration / 1e-3)) if plan.duration > 0 else 0
-        if self.log_dir:
-            self._log = EpisodeLog.empty(min(self._n_ticks or self.log_max_ticks, self.log_max_ticks))
+        n_ticks = int(round(plan.duration / TICK_S)) if plan.duration > 0 else 0
+        self.pairing.reset(n_ticks)
+        if self.p["episode_log_dir"]:
+            log_max = int(self.p["episode_log_max_s"] / TICK_S)
+            self._log = EpisodeLog.empty(min(n_ticks or log_max, log_max))
             self._log_rows = 0
-        self._done_ns = -1
-        self._js_ns[:] = self._tac_ns[:] = [-1] * PAIR_SLOTS
         self._n_updates = 0
-        self._last_rejection_logged = 0
+        self._reported_rejections = 0
         self.get_logger().info(
             f"episode '{plan.plan_id}': {plan.barrett_grasp} on {plan.object_name}, "
-            f"force set-point {setpoints.force_n:.2f} N, gains {params.gains.tolist()}"
-        )
+            f"force set-point {setpoints.force_n:.2f} N, gains {params.gains.tolist()}")
 
     def _on_result(self, result: GraspResult) -> None:
         if result.plan_id == self.plan_id and self.episode_active:
@@ -142,7 +112,7 @@ class HybridControllerNode(CellNode):
         if self._log is not None:
             self._log.truncate(self._log_rows)
             self._log.contact_time_s = self.law.contact_time_s
-            path = Path(self.log_dir) / f"{self.plan_id or 'episode'}.npz"
+            path = Path(self.p["episode_log_dir"]) / f"{self.plan_id or 'episode'}.npz"
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 self._log.save(path)
@@ -154,20 +124,15 @@ class HybridControllerNode(CellNode):
     # ------------------------------------------------------------------ 1 kHz path
     def _on_joint_state(self, msg: JointState) -> None:
         names = msg.name
-        if names != self._js_names:
-            if not self._index_joints(names):
-                return
+        if names != self._js_names and not self._index_joints(names):
+            return
         pos = msg.position
-        idx = self._js_index
         if len(pos) != len(names):
             self.law.reject("/hand/joint_states: position and name differ in length")
             return
-        stamp_ns = _stamp_ns(msg.header.stamp)
-        slot = stamp_ns // TICK_NS % PAIR_SLOTS
-        self._js_ns[slot] = stamp_ns
-        self._js_q[slot] = (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]])
-        if self._tac_ns[slot] == stamp_ns:
-            self._step(slot, stamp_ns)
+        idx = self._js_index
+        self._act(self.pairing.joints(stamp_ns(msg.header.stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]],
+                                                                   pos[idx[3]])))
 
     def _index_joints(self, names) -> bool:
         try:
@@ -183,39 +148,35 @@ class HybridControllerNode(CellNode):
         if len(force) != 3:
             self.law.reject(f"/hand/tactile: expected 3 pad forces, got {len(force)}")
             return
-        stamp_ns = _stamp_ns(msg.header.stamp)
-        slot = stamp_ns // TICK_NS % PAIR_SLOTS
-        self._tac_ns[slot] = stamp_ns
-        self._tac_f[slot] = (force[0], force[1], force[2])
-        self._tac_tick[slot] = msg.tick
-        if self._js_ns[slot] == stamp_ns:
-            self._step(slot, stamp_ns)
+        self._act(self.pairing.tactile_half(stamp_ns(msg.header.stamp), msg.tick, (force[0], force[1], force[2])))
 
-    def _step(self, slot: int, stamp_ns: int) -> None:
-        """The pair of `slot` is complete: step the law on it and answer (re-answer a re-sent state;
-        ignore a pair older than the last one stepped: hand_sim has moved on)."""
-        if stamp_ns <= self._done_ns:
-            if stamp_ns == self._done_ns:  # a re-sent state: its command may have been lost
-                self.cmd_pub.publish(self._cmd_msg)
-            return
-        self._done_ns = stamp_ns
-        self._q[:] = self._js_q[slot]
-        self._tactile[:] = self._tac_f[slot]
-        self._tick = tick = self._tac_tick[slot]
+    def _act(self, action: str) -> None:
+        if action == lockstep.STEP:
+            self._step()
+        elif action == lockstep.REANSWER:  # a re-sent state: its command may have been lost
+            self.cmd_pub.publish(self._cmd_msg)
+
+    def _step(self) -> None:
+        """A new pair is complete: step the law on it and answer its tick."""
+        pairing = self.pairing
+        self._q[:] = pairing.q
+        self._tactile[:] = pairing.tactile
+        tick = pairing.tick
+        time_s = pairing.stamp_ns * 1e-9
         start = time.perf_counter()
-        cmd = self.law.update(self._q, self._tactile, stamp_ns * 1e-9, start)
+        cmd = self.law.update(self._q, self._tactile, time_s, start)
         self._update_s[self._n_updates % TIMING_WINDOW] = time.perf_counter() - start
         self._n_updates += 1
         self._publish_command(cmd, tick)
         if self._log is not None and tick < len(self._log.time_s):
-            self._log.record(tick, stamp_ns * 1e-9, self._q, self._tactile, self.law, cmd)
+            self._log.record(tick, time_s, self._q, self._tactile, self.law, cmd)
             self._log_rows = max(self._log_rows, tick + 1)
-        if self.episode_active and self._n_ticks and tick >= self._n_ticks - 1:
+        if self.episode_active and pairing.n_ticks and tick >= pairing.n_ticks - 1:
             self._end_episode()  # hand_sim steps this last command, then evaluates
 
     def _publish_command(self, cmd: np.ndarray, tick: int) -> None:
         msg = self._cmd_msg
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(max(self._done_ns, 0), 1_000_000_000)
+        set_stamp(msg.header.stamp, max(self.pairing.done_ns, 0))
         msg.tick = tick
         msg.effort = doubles(cmd)
         self.cmd_pub.publish(msg)
@@ -227,17 +188,16 @@ class HybridControllerNode(CellNode):
         tripped = not self.law.watchdog_active
         safe = self.law.check_watchdog(time.perf_counter())
         if safe is not None and tripped:
-            self._publish_command(safe, self._tick + 1)
+            self._publish_command(safe, self.pairing.tick + 1)
             self.get_logger().warning(
                 f"watchdog: no state for {self.params.watchdog_s} s, safe command "
-                f"'{self.params.watchdog_action}' {np.round(safe, 3).tolist()}"
-            )
+                f"'{self.params.watchdog_action}' {np.round(safe, 3).tolist()}")
 
     def _publish_status(self) -> None:
         law = self.law
         status = ControllerStatus()
         # stamp = simulated time of the last state the law saw (the controller runs on sim time)
-        status.header.stamp.sec, status.header.stamp.nanosec = divmod(max(self._done_ns, 0), 1_000_000_000)
+        set_stamp(status.header.stamp, max(self.pairing.done_ns, 0))
         status.plan_id = self.plan_id
         status.phase = law.phase
         status.error = law.error.tolist()
@@ -247,7 +207,7 @@ class HybridControllerNode(CellNode):
         status.settled = law.settled
         status.failed = law.failed
         status.ticks = law.ticks
-        status.rejected_inputs = law.rejected_inputs
+        status.rejected_inputs = law.rejected_inputs + self.pairing.rejected
         status.watchdog_trips = law.watchdog_trips
         n = min(self._n_updates, TIMING_WINDOW)
         if n:
@@ -257,19 +217,20 @@ class HybridControllerNode(CellNode):
         self._publish_diagnostics(status)
         self._log_transitions(status)
 
+    def _last_rejection(self) -> str:
+        return self.pairing.last_rejection or self.law.last_rejection
+
     def _publish_diagnostics(self, status: ControllerStatus) -> None:
         diag = DiagnosticStatus(name="hybrid_controller", hardware_id="barrett_hand_sim")
-        if status.failed or status.phase == "watchdog" or status.rejected_inputs:
-            diag.level = DiagnosticStatus.WARN
-        else:
-            diag.level = DiagnosticStatus.OK
+        warn = status.failed or status.phase == WATCHDOG or status.rejected_inputs
+        diag.level = DiagnosticStatus.WARN if warn else DiagnosticStatus.OK
         diag.message = status.phase + (f": {self.law.failure}" if status.failed else "")
         diag.values = [
             KeyValue(key=k, value=str(v))
             for k, v in (
                 ("plan_id", status.plan_id), ("grasp_force_n", round(status.grasp_force, 4)),
                 ("force_setpoint_n", round(status.force_setpoint, 4)), ("ticks", status.ticks),
-                ("rejected_inputs", status.rejected_inputs), ("last_rejection", self.law.last_rejection),
+                ("rejected_inputs", status.rejected_inputs), ("last_rejection", self._last_rejection()),
                 ("watchdog_trips", status.watchdog_trips), ("saturated_ticks", self.law.saturated_ticks),
                 ("update_p50_s", f"{status.update_p50:.2e}"), ("update_p99_s", f"{status.update_p99:.2e}"),
             )
@@ -278,28 +239,27 @@ class HybridControllerNode(CellNode):
 
     def _log_transitions(self, status: ControllerStatus) -> None:
         if status.phase != self._reported_phase:
-            if status.phase in ("settled", "failed"):
+            if status.phase in (SETTLED, FAILED):
                 detail = self.law.failure if status.failed else f"{status.grasp_force:.2f} N"
                 self.get_logger().info(f"episode '{self.plan_id}' {status.phase}: {detail}")
             self._reported_phase = status.phase
-        if self.law.rejected_inputs > self._last_rejection_logged:
-            self.get_logger().warning(
-                f"{self.law.rejected_inputs - self._last_rejection_logged} input(s) rejected: "
-                f"{self.law.last_rejection}"
-            )
-            self._last_rejection_logged = self.law.rejected_inputs
+        if status.rejected_inputs > self._reported_rejections:
+            self.get_logger().warning(f"{status.rejected_inputs - self._reported_rejections} input(s) rejected: "
+                                      f"{self._last_rejection()}")
+            self._reported_rejections = status.rejected_inputs
 
 
 def _fast_lane_spin(node: HybridControllerNode, executor):
     """During an episode the 1 kHz states through the fast lane; idle: plans, results, timers (a
     state before the plan is still answered). SingleThreaded: the EventsExecutor of rclpy 7.1.6 left
     ticks unanswered for seconds here."""
-    lane = FastLane(node.state_subs, executor, spin_s=node.spin_s)
+    lane = FastLane(node.state_subs, executor, spin_s=node.p["spin_s"])
 
     def spin() -> None:
         if node.episode_active:
             lane.spin_once(SLOW_PERIOD_S)
         else:
+            lane.spin_s = node.p["spin_s"]
             executor.spin_once(timeout_sec=0.05)
 
     return spin

@@ -13,18 +13,20 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pbd_grasp.nodes.cell_node import CellNode, run_node
+from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, HumanGrasp, ObjectDetection, ObjectDetectionArray
+from pbd_grasp_msgs.srv import RecognizeObjects
 from sensor_msgs.msg import CameraInfo, Image
 
-from pbd_grasp.params import load_node_params
-from pbd_grasp.qos import CAMERA, EVENTS, LATCHED, reader
+from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
+from pbd_grasp.parameters.object_recognizer import SCHEMA
 from pbd_grasp.resources import share_path
+from pbd_grasp.ros.messages import table_pose_msg
+from pbd_grasp.ros.parameters import declare
+from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, reader
 from pbd_grasp.vision import Recognizer, RfchModel, which_moved
-from pbd_grasp_msgs.msg import (DemonstrationEvent, DemoPhase, HumanGrasp, ObjectDetection, ObjectDetectionArray,
-                                TablePose as TablePoseMsg)
-from pbd_grasp_msgs.srv import RecognizeObjects
+from pbd_grasp.vocabulary import stamp_ns
 
-SNAPSHOTS = ("before", "after", "")
+SNAPSHOTS = (DemoPhase.BEFORE, DemoPhase.AFTER, "")
 
 
 def image_to_array(msg: Image) -> np.ndarray:
@@ -40,23 +42,15 @@ def image_to_array(msg: Image) -> np.ndarray:
     return np.ascontiguousarray(rows[:, :3 * msg.width].reshape(msg.height, msg.width, 3))
 
 
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 class ObjectRecognizerNode(CellNode):
     """Thin wrapper: Image -> Recognizer -> ObjectDetectionArray; before/after -> DemonstrationEvent."""
 
     def __init__(self) -> None:
         super().__init__("object_recognizer")
-        defaults = load_node_params("object_recognizer")
-        self.declare_parameter("model_file", str(defaults["model_file"]))
-        self.declare_parameter("min_move_m", float(defaults["min_move_m"]))
-        self.declare_parameter("min_turn_deg", float(defaults["min_turn_deg"]))
-        model_file = self.get_parameter("model_file").value
+        self.p = declare(self, SCHEMA)
+        model_file = self.p["model_file"]
         self.recognizer = Recognizer(RfchModel.load(share_path(model_file)))
-        self.min_move_m = float(self.get_parameter("min_move_m").value)
-        self.min_turn_rad = float(np.radians(self.get_parameter("min_turn_deg").value))
+        self._errors = RateLimitedLog(self.get_logger())
         self._latest: Image | None = None
         self._pending: tuple[str, int] | None = None  # (phase, its stamp [ns])
         self._before = None
@@ -86,14 +80,21 @@ class ObjectRecognizerNode(CellNode):
 
     def _on_phase(self, msg: DemoPhase) -> None:
         if msg.phase not in (DemoPhase.BEFORE, DemoPhase.AFTER):
-            self.get_logger().error(f"unknown demonstration phase {msg.phase!r}; expected 'before' or 'after'")
+            self._errors.error(f"demonstration phase {msg.phase!r} dropped: expected "
+                               f"{DemoPhase.BEFORE!r} or {DemoPhase.AFTER!r}")
             return
-        self._pending = (msg.phase, _stamp_ns(msg.header.stamp))
+        ahead_s = (stamp_ns(msg.header.stamp) - self.get_clock().now().nanoseconds) * 1e-9
+        if ahead_s > self.p["max_phase_ahead_s"]:
+            self._errors.error(f"demonstration phase {msg.phase!r} dropped: stamped {ahead_s:.1f} s in the "
+                               f"future (more than max_phase_ahead_s = {self.p['max_phase_ahead_s']} s), so no "
+                               "image would ever be stamped after it")
+            return
+        self._pending = (msg.phase, stamp_ns(msg.header.stamp))
 
     def _on_image(self, msg: Image) -> None:
         self._latest = msg
         # An image rendered before the phase (still in flight when it arrived) shows the old scene.
-        if self._pending is not None and _stamp_ns(msg.header.stamp) >= self._pending[1]:
+        if self._pending is not None and stamp_ns(msg.header.stamp) >= self._pending[1]:
             snapshot, self._pending = self._pending[0], None
             self._process(msg, snapshot)
 
@@ -107,6 +108,8 @@ class ObjectRecognizerNode(CellNode):
             response.success = detections is not None
             if detections is not None:
                 response.detections = detections
+        if not response.success:
+            self.get_logger().warning(f"recognize refused: {response.message}")
         return response
 
     def _process(self, msg: Image, snapshot: str):
@@ -115,7 +118,7 @@ class ObjectRecognizerNode(CellNode):
         try:
             detections = self.recognizer.recognize(image_to_array(msg))
         except ValueError as exc:
-            self.get_logger().error(f"camera image dropped: {exc}", throttle_duration_sec=1.0)
+            self._errors.error(f"camera image dropped: {exc}")
             return None, f"bad image: {exc}"
         out = ObjectDetectionArray(processing_time=time.perf_counter() - start)
         out.header = msg.header
@@ -123,9 +126,9 @@ class ObjectRecognizerNode(CellNode):
                                           phi_defined=d.phi_defined, score=d.score) for d in detections]
         self.detections_pub.publish(out)
         message = f"{len(detections)} objects: {', '.join(d.name for d in detections)}"
-        if snapshot == "before":
+        if snapshot == DemoPhase.BEFORE:
             self._before = detections
-        elif snapshot == "after":
+        elif snapshot == DemoPhase.AFTER:
             message += "; " + self._publish_event(msg, detections)
         self.get_logger().info(f"{snapshot or 'snapshot'}: {message} ({out.processing_time * 1e3:.1f} ms)")
         return out, message
@@ -133,13 +136,12 @@ class ObjectRecognizerNode(CellNode):
     def _publish_event(self, msg: Image, after) -> str:
         if self._before is None:
             return "no 'before' snapshot to compare with"
-        event = which_moved(self._before, after, self.min_move_m, self.min_turn_rad)
+        event = which_moved(self._before, after, self.p["min_move_m"], np.radians(self.p["min_turn_deg"]))
         if event is None:
             return "no object moved"
         out = DemonstrationEvent(
             demonstration_id=self._human.demonstration_id, object_name=event.object_name,
-            from_pose=TablePoseMsg(x=event.from_pose.x, y=event.from_pose.y, phi=event.from_pose.phi),
-            to_pose=TablePoseMsg(x=event.to_pose.x, y=event.to_pose.y, phi=event.to_pose.phi),
+            from_pose=table_pose_msg(event.from_pose), to_pose=table_pose_msg(event.to_pose),
             phi_defined=event.phi_defined, grasp=self._human)
         out.header = msg.header
         self.event_pub.publish(out)

@@ -13,13 +13,15 @@ from __future__ import annotations
 import time
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 
 from pbd_grasp.bag import BagError, BagReader, MetadataError, TopicFilter
-from pbd_grasp.bag.ros import matching_qos, message_class
 from pbd_grasp.nodes.cell_node import CellNode, StopRequest, init_ros
+from pbd_grasp.parameters.player import SCHEMA
+from pbd_grasp.ros.discovery import matching_qos, message_class
+from pbd_grasp.ros.parameters import declare
+from pbd_grasp.vocabulary import set_stamp
 
 MAX_SLEEP_S = 0.05  # longest single sleep while waiting, so that a stop request is seen quickly [s]
 # A publisher sees its subscriber a moment before the subscriber has matched the publisher; what is
@@ -28,33 +30,14 @@ MATCH_SETTLE_S = 0.5
 ACK_TIMEOUT_S = 10.0  # at the end, wait at most this for subscribers to acknowledge [s]: longer than
 # Fast DDS's 3-s heartbeat period, so that a reader that matched late still gets everything resent
 
-PARAMETERS = {  # name: (default, description)
-    "bag": ("", "bag folder (or .mcap file) to play"),
-    "rate": (1.0, "playback speed factor (2.0 = twice as fast)"),
-    "loop": (False, "play again from the start when done, until stopped"),
-    "topics": ([""], "exact topic names to play (with include_regex: either); [''] = none"),
-    "include_regex": ("", "play topics whose whole name matches"),
-    "exclude_regex": ("", "never play topics whose whole name matches"),
-    "start_offset_s": (0.0, "start this far into the bag [s]"),
-    "clock_hz": (0.0, "publish /clock with the bag time at this rate [Hz]; 0 = no /clock"),
-    "delay_s": (0.0, "sleep this long before playing [s]"),
-    "wait_for_subscribers_s": (0.0, "wait up to this long until every played topic has a subscriber [s]"),
-    "queue_depth": (1000, "keep-last depth of each publisher [messages]"),
-}
-
-
 class Player(CellNode):
     """Opens and validates a bag, creates a publisher per playable topic; :meth:`play` plays it."""
 
     def __init__(self, **kwargs):
         super().__init__("player", **kwargs)
-        p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
-             for name, (default, text) in PARAMETERS.items()}
+        p = declare(self, SCHEMA)
         if not p["bag"]:
             raise ValueError("no bag given (parameter 'bag')")
-        if p["rate"] <= 0 or p["start_offset_s"] < 0 or p["clock_hz"] < 0:
-            raise ValueError(f"need rate > 0, start_offset_s >= 0, clock_hz >= 0; got {p['rate']}, "
-                             f"{p['start_offset_s']}, {p['clock_hz']}")
         self.params = p
         self.reader = BagReader(p["bag"])
         self.reader.validate()
@@ -71,7 +54,7 @@ class Player(CellNode):
             except ImportError as exc:
                 self.get_logger().warning(f"skipping {topic.name}: {exc}")
                 continue
-            qos = matching_qos(topic.offered_qos_profiles, int(p["queue_depth"]))
+            qos = matching_qos(topic.offered_qos_profiles, p["queue_depth"])
             if qos.durability.name == "TRANSIENT_LOCAL":
                 qos.depth = 1
             self.publishers_by_topic[topic.name] = self.create_publisher(msg_class, topic.name, qos)
@@ -129,7 +112,7 @@ class Player(CellNode):
 
     def _publish_clock(self, bag_time_ns: int) -> None:
         msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = divmod(bag_time_ns, 1_000_000_000)
+        set_stamp(msg.clock, bag_time_ns)
         self.clock_pub.publish(msg)
 
 

@@ -2,7 +2,7 @@
 
 Every ``polling_interval_s`` the graph is scanned; each new topic that passes the topic filter
 and has a publisher is subscribed with serialized (raw) messages and a QoS matching its publishers
-(:func:`pbd_grasp.bag.ros.matching_qos`). Messages are stamped with their receive time (log time)
+(:func:`pbd_grasp.ros.discovery.matching_qos`). Messages are stamped with their receive time (log time)
 and source time (publish time) [ns since epoch]. SIGINT/SIGTERM: the messages already on their way
 are drained, the bag is finished and the per-topic counts are logged; a second signal skips the
 drain. Parameters: ``config/recorder.yaml``.
@@ -14,56 +14,38 @@ import time
 from datetime import datetime
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pbd_grasp.bag import BagWriter, TopicFilter, TopicInfo
-from pbd_grasp.bag.ros import matching_qos, message_class, offered_qos
 from pbd_grasp.nodes.cell_node import StopRequest, init_ros
+from pbd_grasp.parameters.recorder import SCHEMA
+from pbd_grasp.ros import rcl
+from pbd_grasp.ros.discovery import matching_qos, message_class, offered_qos
+from pbd_grasp.ros.parameters import declare
 
 DRAIN_QUIET_S = 0.3  # after a stop request, keep receiving until no message came for this long [s]
 DRAIN_MAX_S = 3.0  # ... but never longer than this [s]
 MAX_BURST = 1000  # most messages taken from one subscription per callback, then others get a turn
-
-PARAMETERS = {  # name: (default, description)
-    "output": ("", "bag folder to create; '' = rosbag2_YYYY_MM_DD-HH_MM_SS in the working dir"),
-    "topics": ([""], "exact topic names to record (with include_regex: either); [''] = none"),
-    "include_regex": ("", "record topics whose whole name matches (ros2 bag record -e)"),
-    "exclude_regex": ("", "never record topics whose whole name matches (ros2 bag record -x)"),
-    "max_bag_size": (0, "split to a new file at this size [bytes]; 0 = no split"),
-    "chunk_size": (1 << 20, "uncompressed MCAP chunk size [bytes]; a SIGKILL loses at most this"),
-    "compression": ("zstd", "chunk compression: zstd | none"),
-    "polling_interval_s": (0.1, "period of the scan for new topics [s]"),
-    "queue_depth": (1000, "keep-last depth of each subscription [messages]"),
-}
-
-
-def _declare(node: Node) -> dict:
-    """Declare :data:`PARAMETERS` on ``node`` and return their values."""
-    values = {}
-    for name, (default, text) in PARAMETERS.items():
-        values[name] = node.declare_parameter(name, default, ParameterDescriptor(description=text)).value
-    return values
-
 
 class Recorder(Node):
     """Subscribes to every matching topic and writes each message to a :class:`BagWriter`."""
 
     def __init__(self, **kwargs):
         super().__init__("recorder", start_parameter_services=False, **kwargs)
-        p = _declare(self)
+        p = declare(self, SCHEMA)
         self._filter = TopicFilter.create(p["topics"], p["include_regex"], p["exclude_regex"])
         self._depth = int(p["queue_depth"])
         output = p["output"] or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-        self.bag = BagWriter(output, max_bag_size=int(p["max_bag_size"]),
-                             chunk_size=int(p["chunk_size"]), compression=p["compression"])
+        self.bag = BagWriter(output, max_bag_size=p["max_bag_size"], chunk_size=p["chunk_size"],
+                             compression=p["compression"])
         self.received = 0
         self._recorded: dict[str, object] = {}
         self._skipped: set[str] = set()
         self.get_logger().info(f"Recording to '{self.bag.path}'")
         self.discover()
-        self.create_timer(float(p["polling_interval_s"]), self.discover)
+        self.create_timer(p["polling_interval_s"], self.discover)
+        self.create_timer(p["flush_s"], self.bag.flush)
 
     def discover(self) -> None:
         """Subscribe to topics that appeared since the last scan."""
@@ -96,12 +78,11 @@ class Recorder(Node):
         # Take what else has arrived on this topic right away: one executor pass per message costs
         # more than the write itself, and falling behind at 1 kHz overflows the publishers' queues.
         sub = self._recorded[topic]
-        with sub.handle:
-            for _ in range(MAX_BURST):
-                taken = sub.handle.take_message(sub.msg_type, True)
-                if taken is None:
-                    break
-                self._write(topic, *taken)
+        for _ in range(MAX_BURST):
+            taken = rcl.take(sub)
+            if taken is None:
+                break
+            self._write(topic, *taken)
 
     def _write(self, topic: str, data: bytes, info: dict) -> None:
         received = info.get("received_timestamp") or time.time_ns()

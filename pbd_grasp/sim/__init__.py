@@ -4,6 +4,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from pbd_grasp.sim.simulator import JOINT_NAMES, PAD_NAMES, HandSimulator, SimParams  # noqa: E402
+from pbd_grasp.sim.simulator import HandSimulator, SimParams  # noqa: E402
 
-__all__ = ["HandSimulator", "SimParams", "JOINT_NAMES", "PAD_NAMES"]
+__all__ = ["HandSimulator", "SimParams"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from pbd_grasp.core_types import Approach
+from pbd_grasp.vocabulary import Approach
 
 
 def rot_z(angle_rad: float) -> np.ndarray:

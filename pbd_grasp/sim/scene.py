@@ -16,11 +16,11 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from pbd_grasp.core_types import OBJECTS, VARIANTS, TablePose
+from pbd_grasp import limits
 from pbd_grasp.resources import share_path
+from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 TABLE_TOP_Z = 0.75  # [m] world height of the table top
-TABLE_HALF_EXTENT = (0.6, 0.4)  # [m] half size of the top in x, y
 # Height of each object's frame above the table top [m] when it rests upright, per variant.
 REST_HEIGHT_M = {
     ("rice_box", "primitive"): 0.095, ("rice_box", "detailed"): 0.095,
@@ -63,12 +63,7 @@ def validate_scene(names, poses, variant: str, target: str | None) -> str:
     for name, pose in zip(names, poses):
         if name not in OBJECTS:
             raise ValueError(f"unknown object {name!r}; expected one of {OBJECTS}")
-        values = (pose.x, pose.y, pose.phi)
-        if not all(np.isfinite(values)):
-            raise ValueError(f"pose of {name} is not finite: {values}")
-        if abs(pose.x) > TABLE_HALF_EXTENT[0] or abs(pose.y) > TABLE_HALF_EXTENT[1]:
-            raise ValueError(f"pose of {name} ({pose.x:.3f}, {pose.y:.3f}) m is off the table "
-                             f"(|x| <= {TABLE_HALF_EXTENT[0]}, |y| <= {TABLE_HALF_EXTENT[1]})")
+        limits.table_pose(f"pose of {name}", pose)
     target = target or names[0]
     if target not in names:
         raise ValueError(f"target {target!r} is not among the scene's objects {list(names)}")

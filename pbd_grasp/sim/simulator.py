@@ -18,19 +18,29 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pbd_grasp.core_types import (
-    DISCARDED_REACH, DISCARDED_TABLE, FAILED, FORCE_CLOSURE, SIMULATION_ERROR, Approach, Contacts,
-    GraspOutcome, HandState, ObjectPlacement, TablePose)
+from pbd_grasp import limits
 from pbd_grasp.quality import grasp_quality
 from pbd_grasp.sim import scene
 from pbd_grasp.sim.placement import TableProbe, approach_frame, mat_to_quat, rot_z
+from pbd_grasp.vocabulary import (
+    DISCARDED_REACH,
+    DISCARDED_TABLE,
+    FAILED,
+    FORCE_CLOSURE,
+    JOINT_NAMES,
+    PAD_NAMES,
+    PLACED,
+    SIMULATION_ERROR,
+    Approach,
+    Contacts,
+    GraspOutcome,
+    HandState,
+    ObjectPlacement,
+    TablePose,
+)
 
-JOINT_NAMES = ("spread", "f1_proximal", "f1_distal", "f2_proximal", "f2_distal", "f3_proximal",
-               "f3_distal")
-PAD_NAMES = ("f1_pad", "f2_pad", "f3_pad")
 FINGERS = ("f1", "f2", "f3")
 DISTAL_RATIO = 1.0 / 3.0  # distal / proximal angle before breakaway
-PLACED = "ok"
 HOME_POS = np.array([0.0, 0.6, 1.4])  # [m] palm out of the camera's view, pointing down
 HOME_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
 
@@ -48,8 +58,8 @@ class SimParams:
     stopped just before the object, counts as a contact as it does after GraspIt!'s approach).
     """
 
-    arm_base_m: tuple[float, float, float] = (0.0, 0.55, 0.75)
-    reach_m: float = 1.0
+    arm_base_m: tuple[float, float, float] = limits.ARM_BASE_M
+    reach_m: float = limits.REACH_M
     gap_m: float = 0.0005
     march_step_m: float = 0.004
     breakaway_force_n: float = 3.0
@@ -75,11 +85,17 @@ class HandSimulator:
         self.reset(objects, variant, target)
 
     # ------------------------------------------------------------------ scene
+    @staticmethod
+    def validate(objects: list[ObjectPlacement], variant: str, target: str | None = None) -> str:
+        """Check a scene without building it; returns the target. Raises ValueError naming what is
+        wrong (unknown object or variant, a pose off the table, a repeated object, a missing target)."""
+        return scene.validate_scene(tuple(o.name for o in objects), [o.pose for o in objects], variant, target)
+
     def reset(self, objects: list[ObjectPlacement], variant: str = "primitive",
               target: str | None = None) -> None:
         """Rebuild the scene: objects at rest on the table, hand at home, fingers open, time 0."""
         names = tuple(o.name for o in objects)
-        self.target = scene.validate_scene(names, [o.pose for o in objects], variant, target)
+        self.target = self.validate(objects, variant, target)
         self.variant = variant
         self.names = names
         m = self.model = scene.build_model(names, variant, self.target)
@@ -92,6 +108,7 @@ class HandSimulator:
         self._max_radius = scene.max_radius(m, d, self._target_body)
         self.tick = 0
         self.diverged = False
+        self.placement_message = ""  # why the last place_hand discarded its approach
         self._renderers: dict = {}
 
     def _index(self) -> None:
@@ -129,7 +146,7 @@ class HandSimulator:
             self._finger_geoms.append({g: ids[m.geom_bodyid[g]] for g in range(m.ngeom)
                                        if m.geom_bodyid[g] in ids and m.geom_contype[g] > 0})
         self._probe = TableProbe(m, np.flatnonzero(self._hand_geom), scene.TABLE_TOP_Z,
-                                 scene.TABLE_HALF_EXTENT)
+                                 limits.TABLE_HALF_EXTENT_M)
         self._prox_limit = m.jnt_range[jid[1], 1]
         self._dist_limit = m.jnt_range[jid[2], 1]
         self._broken = [False, False, False]
@@ -212,11 +229,15 @@ class HandSimulator:
                 errors enter here), else from the true pose.
             preshape_rad: (4,) spread, f1, f2, f3 proximal angles [rad] (distal = proximal / 3).
         Returns:
-            'ok'; DISCARDED_REACH when the start is beyond the arm's reach or inside an object;
+            PLACED; DISCARDED_REACH when the start is beyond the arm's reach or inside an object;
             DISCARDED_TABLE when the start is below the table top (the approach comes through the
             table) or the hand touches the table at the start or on the way.
         """
+        limits.approach(approach)
+        if believed_pose is not None:
+            limits.table_pose("believed pose", believed_pose)
         pre = self._check_preshape(preshape_rad)
+        self.placement_message = ""
         centre, obj_rot = self._object_frame(believed_pose or self.object_pose(self.target))
         u, palm_rot = approach_frame(approach, obj_rot)
         self._palm_rot = palm_rot
@@ -230,7 +251,12 @@ class HandSimulator:
         if beyond_reach or start[2] < scene.TABLE_TOP_Z:
             d.mocap_pos[0] = start
             mujoco.mj_forward(self.model, d)
-            return DISCARDED_REACH if beyond_reach else DISCARDED_TABLE
+            if beyond_reach:
+                distance = np.linalg.norm(start - np.asarray(self.params.arm_base_m))
+                return self._discard(DISCARDED_REACH, f"the start is {distance:.3f} m from the arm's shoulder, "
+                                                      f"beyond its reach of {self.params.reach_m} m")
+            return self._discard(DISCARDED_TABLE, f"the start is {scene.TABLE_TOP_Z - start[2]:.3f} m below "
+                                                  "the table top (the approach comes through the table)")
 
         def blocked(s: float) -> str | None:
             d.mocap_pos[0] = centre + s * u
@@ -243,7 +269,9 @@ class HandSimulator:
         hit = blocked(s_free)
         if hit is not None:  # the start itself is in the table (table) or in an object (unreachable)
             mujoco.mj_forward(self.model, d)
-            return DISCARDED_TABLE if hit == DISCARDED_TABLE else DISCARDED_REACH
+            if hit == DISCARDED_TABLE:
+                return self._discard(DISCARDED_TABLE, "the hand touches the table at the start")
+            return self._discard(DISCARDED_REACH, "the hand starts inside an object")
         s_hit = None
         while hit is None and s_free > 0.0:
             s = max(s_free - self.params.march_step_m, 0.0)
@@ -252,7 +280,8 @@ class HandSimulator:
                 s_free = s
             elif hit == DISCARDED_TABLE:
                 mujoco.mj_forward(self.model, d)
-                return DISCARDED_TABLE
+                return self._discard(DISCARDED_TABLE, f"the hand hits the table {s:.3f} m from the object's "
+                                                      "centre, before it reaches the object")
             else:
                 s_hit = s
         if s_hit is not None:  # bisect the contact to 0.1 mm, then back off by the gap
@@ -266,6 +295,10 @@ class HandSimulator:
         d.mocap_pos[0] = centre + s_free * u
         mujoco.mj_forward(self.model, d)
         return PLACED
+
+    def _discard(self, outcome: str, why: str) -> str:
+        self.placement_message = why
+        return outcome
 
     def retract(self, distance_m: float) -> None:
         """Move the hand back along its approach axis by distance_m [m] (precision grasps)."""
@@ -347,9 +380,9 @@ class HandSimulator:
     def state(self) -> HandState:
         """Current sensor readings (fresh arrays; ~1 us: positional fields, intp indices)."""
         qpos = self._qpos
-        # field order of HandState: q_rad, qd_rad_s, joint_names, joint_positions_rad, tactile_n,
-        # time_s, tick (positional: keyword arguments cost ~0.3 us more per tick)
-        return HandState(qpos[self._q_idx], self._qvel[self._qd_idx], JOINT_NAMES, qpos[self._qadr],
+        # field order of HandState: q_rad, qd_rad_s, joint_positions_rad, tactile_n, time_s, tick
+        # (positional: keyword arguments cost ~0.3 us more per tick)
+        return HandState(qpos[self._q_idx], self._qvel[self._qd_idx], qpos[self._qadr],
                          self._sens[0:3].copy(), self.data.time, self.tick)
 
     # ------------------------------------------------------------------ grasping and quality

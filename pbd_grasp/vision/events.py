@@ -5,8 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pbd_grasp.core_types import TablePose
 from pbd_grasp.vision.recognizer import Detection
+from pbd_grasp.vocabulary import TablePose
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ FORMAT_VERSION = 2
 
 @dataclass(frozen=True)
 class RfchParams:
-    """Parameters of training and recognition (config/object_recognizer.yaml). Pixel sizes are
+    """Parameters of training and recognition (config/rfch_training.yaml). Pixel sizes are
     in the top view of the table (TableView) at `view_mm_per_px`."""
 
     view_x_m: tuple[float, ...] = (-0.5, 0.5)

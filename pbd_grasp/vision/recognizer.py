@@ -19,13 +19,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from pbd_grasp.core_types import TablePose
 from pbd_grasp.vision import cooccurrence
 from pbd_grasp.vision.camera import TableView
 from pbd_grasp.vision.descriptors import receptive_field_responses
 from pbd_grasp.vision.model import ObjectModel, RfchModel, RfchParams
-from pbd_grasp.vision.pose import (SilhouetteFit, pattern_search, polar_features, top_face_patch,
-                                   top_face_rotation)
+from pbd_grasp.vision.pose import SilhouetteFit, pattern_search, polar_features, top_face_patch, top_face_rotation
+from pbd_grasp.vocabulary import TablePose
 
 _PLATEAU = 0.02         # windows within this intersection of the best belong to its plateau
 # Silhouette search steps (x [m], y [m], phi [rad]): first, end of the coarse search from each

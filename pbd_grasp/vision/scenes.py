@@ -8,10 +8,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from pbd_grasp.core_types import OBJECTS, ObjectPlacement, TablePose
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.sim.scene import REST_HEIGHT_M, TABLE_TOP_Z
 from pbd_grasp.vision.camera import CameraModel
+from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose
 
 _PARKED_Z_M = -5.0  # [m] world height of objects that are not in the scene
 _RING_POINTS = 16   # points per circle of a cylinder's rims and a sphere's parallels

@@ -14,13 +14,13 @@ from typing import Callable, Sequence
 import cv2
 import numpy as np
 
-from pbd_grasp.core_types import OBJECTS, SYMMETRIC_OBJECTS, ObjectPlacement, TablePose
 from pbd_grasp.vision import cooccurrence
 from pbd_grasp.vision.camera import CameraModel, TableView
 from pbd_grasp.vision.descriptors import Vocabulary
 from pbd_grasp.vision.model import ObjectModel, RfchModel, RfchParams
 from pbd_grasp.vision.pose import TopFace, polar_features
 from pbd_grasp.vision.recognizer import Background, describe, foreground
+from pbd_grasp.vocabulary import OBJECTS, SYMMETRIC_OBJECTS, ObjectPlacement, TablePose
 
 Render = Callable[[list[ObjectPlacement]], np.ndarray]
 
@@ -120,7 +120,8 @@ def train(render: Render, camera: CameraModel, params: RfchParams, shapes: dict[
     objects = []
     for name in names:
         own = label_counts[name] / label_counts[name].sum()
-        rest = table_counts / table_counts.sum() + sum(label_counts[o] / label_counts[o].sum() for o in names if o != name)
+        rest = table_counts / table_counts.sum() + sum(label_counts[o] / label_counts[o].sum()
+                                                       for o in names if o != name)
         rest = rest / rest.sum()
         label_weight = np.clip(np.log((own + 1e-3) / (rest + 1e-3)), -_WEIGHT_CLIP, _WEIGHT_CLIP).astype(np.float32)
         footprint = max(max(np.ptp(us), np.ptp(vs)) + 1 for us, vs in (np.nonzero(m)[::-1] for _, m in labelled[name]))

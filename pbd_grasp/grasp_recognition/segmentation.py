@@ -8,7 +8,7 @@ reading minus the resting-hand baseline [rad].
           a > on_threshold starts a demonstration (the baseline is frozen);
   active: every sample is kept; `end_samples` consecutive samples with a < off_threshold end it;
   end:    hold phase = the longest run of samples with a >= hold_fraction x (95th percentile of a);
-          its samples give the features (`pbd_grasp.recognition.features.hold_features`).
+          its samples give the features (`pbd_grasp.grasp_recognition.features.hold_features`).
 """
 from __future__ import annotations
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pbd_grasp.glove.hand_model import HAND_SENSORS, N_SENSORS
-from pbd_grasp.params import load_node_params
-from pbd_grasp.recognition.features import hold_features
+from pbd_grasp.grasp_recognition.features import hold_features
+from pbd_grasp.streams import StampGuard
 
 
 class SegmentationError(ValueError):
@@ -62,8 +62,10 @@ class SegmenterConfig:
 
     @classmethod
     def default(cls) -> "SegmenterConfig":
-        """The values of config/grasp_classifier.yaml."""
-        return cls.from_params(load_node_params("grasp_classifier"))
+        """The defaults of node grasp_classifier's `segmentation.*` parameters."""
+        from pbd_grasp.parameters import schema_of, section
+
+        return cls.from_params(section(schema_of("grasp_classifier").defaults(), "segmentation"))
 
 
 @dataclass(frozen=True)
@@ -84,11 +86,15 @@ class Segment:
 
 
 class GraspSegmenter:
-    """Feed samples in stream order with `push`; it returns a Segment when a demonstration ends."""
+    """Feed samples in stream order with `push`; it returns a Segment when a demonstration ends.
 
-    def __init__(self, config: SegmenterConfig | None = None):
+    max_stamp_jump_s: a sample stamped before the previous one or more than this after it is dropped
+    (pbd_grasp.streams.StampGuard: it does not become the reference).
+    """
+
+    def __init__(self, config: SegmenterConfig | None = None, max_stamp_jump_s: float = 10.0):
         self.config = config or SegmenterConfig.default()
-        self._last_stamp: float | None = None
+        self.stamps = StampGuard(max_stamp_jump_s)
         self.reset()
 
     def reset(self) -> None:
@@ -110,15 +116,18 @@ class GraspSegmenter:
         """Add one sample: stamp [s], (18,) glove reading [rad] (checked, SENSOR_NAMES order), (4,) wrist
         orientation. Returns the Segment when this sample ends a demonstration, else None.
 
-        Raises ValueError for a stamp not after the previous one (the sample is ignored) and
+        Raises ValueError for a stamp out of line (the sample is ignored, see `stamps`) and
         SegmentationError when a demonstration ends without a usable hold phase (state is reset).
+        A stream that restarted (consistently other stamps) starts over from rest.
         """
-        if self._last_stamp is not None and not stamp_s > self._last_stamp:
-            raise ValueError(f"glove stamp {stamp_s:.6f} s is not after the previous "
-                             f"{self._last_stamp:.6f} s; sample dropped")
         if joint_rad.shape != (N_SENSORS,):
             raise ValueError(f"glove sample must have shape ({N_SENSORS},), got {joint_rad.shape}")
-        self._last_stamp = stamp_s
+        rebased = self.stamps.rebased
+        why = self.stamps.check(stamp_s)
+        if why:
+            raise ValueError(f"glove {why}")
+        if self.stamps.rebased != rebased:
+            self.reset()
         if self._baseline is None:
             return self._push_idle(stamp_s, joint_rad, quat_xyzw)
         return self._push_active(stamp_s, joint_rad, quat_xyzw)

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pbd_grasp.core_types import OBJECTS, TablePose
 from pbd_grasp.glove.demonstration import Demonstration, generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
-from pbd_grasp.recognition.classifier import GraspClassifier
-from pbd_grasp.recognition.segmentation import GraspSegmenter, Segment, SegmenterConfig
+from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, Segment, SegmenterConfig
+from pbd_grasp.vocabulary import OBJECTS, TablePose
 
 TEST_DEMONSTRATOR_START = 1000
 _TABLE_HALF_M = 0.25  # start and goal poses are drawn within +-this of the table centre [m]

@@ -1,4 +1,5 @@
-"""The 1 kHz lockstep path shared by hand_sim, hybrid_controller and their bench/test peer.
+"""The rclpy side of the 1 kHz lane shared by hand_sim, hybrid_controller and the bench/test peer
+(the protocol itself is pbd_grasp.lockstep).
 
 rclpy's `SingleThreadedExecutor.spin_once` rebuilds, in Python, a wait set of every entity of the
 node (subscriptions, timers, the parameter services, ...) and creates a timeout timer per call; it
@@ -6,7 +7,7 @@ runs one callback per call. With two or three lockstep messages per 1 ms tick th
 loop here (~600-800 steps/s). `FastLane` waits on a fixed few subscriptions with one reusable rcl
 wait set, takes every queued message itself and calls the subscription's own callback; all other
 work of the node (timers, services, plans, status) stays with the executor, which is polled without
-blocking every `slow_period_s`.
+blocking every `slow_period_s`. The wait set and the take are rclpy internals (pbd_grasp.ros.rcl).
 
 Waking a thread that blocked costs ~60-80 us on these VMs and a timed wake-up is often > 0.5 ms late
 (a bare Python loop pacing 1 kHz with time.sleep: ~14 % of ticks > 0.5 ms late here, with a busy
@@ -27,29 +28,17 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import rclpy
+from pbd_grasp_msgs.msg import TactileArray
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.qos import LOCKSTEP
-from pbd_grasp_msgs.msg import TactileArray
+from pbd_grasp.lockstep import SLOW_PERIOD_S, SPIN_S
+from pbd_grasp.ros import rcl
+from pbd_grasp.ros.qos import LOCKSTEP
+from pbd_grasp.vocabulary import JOINT_NAMES, PAD_NAMES, TICK_NS, set_stamp
 
 _yield = os.sched_yield
-TICK_NS = 1_000_000  # one simulated tick [ns]
-# The executor is polled at least this often while lockstep messages flow [s]: a poll costs
-# 150-250 us of CPU here (rclpy rebuilds its wait set of ~25 entities), timers run at <= 100 Hz.
-SLOW_PERIOD_S = 0.01
-# Busy-poll window before blocking (module docstring) [s]; the nodes' parameter `spin_s`.
-SPIN_S = 0.0005
-
-
-def checked_spin_s(value) -> float:
-    """The busy-poll window `spin_s` [s] as a float; ValueError naming it unless within [0, 0.01] s."""
-    spin_s = float(value)
-    if not 0.0 <= spin_s <= 0.01:
-        raise ValueError(f"spin_s must be within [0, 0.01] s, got {value}")
-    return spin_s
 
 
 class FastLane:
@@ -66,12 +55,12 @@ class FastLane:
                  spin_s: float = SPIN_S) -> None:
         if not subscriptions:
             raise ValueError("FastLane needs at least one subscription")
-        self.spin_s = checked_spin_s(spin_s)
+        self.spin_s = spin_s
         self._subs = tuple(subscriptions)
         self._executor = executor
         self._context = executor.context
         self._slow_period_s = slow_period_s
-        self._wait_set = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, self._context.handle)
+        self._wait_set = rcl.wait_set(len(self._subs), self._context)
         self._last_poll = 0.0
         self.messages = 0  # lockstep messages handled so far
 
@@ -117,12 +106,7 @@ class FastLane:
         """Wait up to timeout_s [s] on the wait set, then take what came; how many."""
         if timeout_s <= 0.0:
             return 0
-        ws = self._wait_set
-        with self._context.handle:
-            ws.clear_entities()
-            for sub in self._subs:
-                ws.add_subscription(sub.handle)
-            ws.wait(int(timeout_s * 1e9))
+        rcl.wait(self._wait_set, self._context, self._subs, timeout_s)
         if not self._context.ok():
             raise ExternalShutdownException()
         return self._drain_all()
@@ -143,9 +127,7 @@ class FastLane:
         while True:
             n = 0
             for sub in subs:
-                handle = sub.handle
-                with handle:
-                    taken = handle.take_message(sub.msg_type, sub.raw)
+                taken = rcl.take(sub)
                 if taken is not None:
                     sub.callback(taken[0])
                     n += 1
@@ -168,7 +150,8 @@ class StatePublisher:
         pad_names: TactileArray pad names, the order of `publish`'s forces.
     """
 
-    def __init__(self, node, joint_names: Sequence[str], pad_names: Sequence[str]) -> None:
+    def __init__(self, node, joint_names: Sequence[str] = JOINT_NAMES,
+                 pad_names: Sequence[str] = PAD_NAMES) -> None:
         self.clock_pub = node.create_publisher(Clock, "/clock", LOCKSTEP)
         self.js_pub = node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
         self.tac_pub = node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
@@ -183,8 +166,7 @@ class StatePublisher:
     def publish(self, tick: int, positions_rad, tactile_n) -> None:
         """Publish tick's state: positions (len(joint_names),) [rad] and pad forces (len(pad_names),)
         [N], as numpy float64 arrays or sequences of floats; stamp = tick ms of simulated time."""
-        stamp = self._js.header.stamp
-        stamp.sec, stamp.nanosec = divmod(tick * TICK_NS, 1_000_000_000)
+        set_stamp(self._js.header.stamp, tick * TICK_NS)
         self._js.position = doubles(positions_rad)
         self._tac.tick = tick
         self._tac.normal_force = doubles(tactile_n)

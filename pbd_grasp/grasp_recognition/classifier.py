@@ -1,7 +1,7 @@
 """The grasp-type classifier at run time: multinomial logistic regression on standardized features.
 
 Inference is plain numpy (softmax of W z + b with z = (x - mean) / scale), so nodes need no
-scikit-learn; training (`pbd_grasp.recognition.training`) fits it with scikit-learn and saves the
+scikit-learn; training (`pbd_grasp.grasp_recognition.training`) fits it with scikit-learn and saves the
 arrays in one .npz file (default: the package's models/grasp_classifier/model.npz).
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_TYPES
-from pbd_grasp.recognition.features import FEATURE_NAMES
+from pbd_grasp.grasp_recognition.features import FEATURE_NAMES
 from pbd_grasp.resources import share_path
 
 

@@ -1,17 +1,17 @@
 """Start the cell's node executables as OS processes, watch them, stop them: launch without `ros2 launch`.
 
-Plain Python (no rclpy): the graph waits (`wait_for_topics`, `wait_for_services`) take an rclpy node
-from the caller. Each process runs `<executable> --ros-args --params-file config/<node>.yaml -p k:=v`,
-its output goes to `<log_dir>/<name>.log`, and it is stopped with SIGINT, then SIGTERM, then SIGKILL.
+Plain Python (no rclpy). Each process runs `<executable> --ros-args --params-file config/<node>.yaml
+-p k:=v`, its output goes to `<log_dir>/<name>.log`, and it is stopped with SIGINT, then SIGTERM, then
+SIGKILL. `ProcessWatch` notices a node that exited or was stopped (SIGSTOP); `private_domain` gives
+node processes a ROS domain of their own.
 """
 from __future__ import annotations
 
 import os
-import re
+import random
 import shutil
 import signal
 import subprocess
-import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -154,46 +154,40 @@ class Launcher:
         self.stop_all()
 
 
-def wait_for_topics(node, topics: Iterable[str], timeout_s: float = 20.0, launcher: Launcher | None = None) -> None:
-    """Block until every topic has a publisher (seen by rclpy `node`); raise TimeoutError naming the missing."""
-    wanted = set(topics)
-    _wait(lambda: wanted - {name for name, _ in node.get_topic_names_and_types()}, "topics", timeout_s, launcher)
+class ProcessWatch:
+    """Raise NodeDied when a node process of `launcher` exits or is stopped (SIGSTOP: state T).
 
-
-def wait_for_services(node, services: Iterable[str], timeout_s: float = 20.0, launcher: Launcher | None = None) -> None:
-    """Block until every service is offered; raise TimeoutError naming the missing ones."""
-    wanted = set(services)
-    _wait(lambda: wanted - {name for name, _ in node.get_service_names_and_types()}, "services", timeout_s, launcher)
-
-
-def wait_for_subscriber(node, subscriber: str, exclude_regex: str = "", timeout_s: float = 20.0,
-                        launcher: Launcher | None = None) -> None:
-    """Block until node `subscriber` subscribes to every topic now on the graph whose whole name does
-    not match `exclude_regex`.
-
-    Used to start a scenario only once the recorder records everything (a message sent before its
-    subscription exists would be missing from the bag, as with `ros2 bag record`).
+    may_finish: names of processes that may end on their own with exit code 0 (a player that has
+    played its bag); any other exit is a death.
     """
-    skip = re.compile(exclude_regex) if exclude_regex else None
 
-    def missing():
-        return {
-            topic for topic, _ in node.get_topic_names_and_types()
-            if not (skip and skip.fullmatch(topic))
-            and not any(i.node_name == subscriber for i in node.get_subscriptions_info_by_topic(topic))
-        }
+    def __init__(self, launcher: Launcher, may_finish: Iterable[str] = ()):
+        self.launcher = launcher
+        self.may_finish = frozenset(may_finish)
 
-    _wait(missing, f"subscriptions of '{subscriber}' to", timeout_s, launcher)
+    def check(self) -> None:
+        for process in self.launcher.processes:
+            code = process.popen.poll()
+            if code is not None and not (code == 0 and process.name in self.may_finish):
+                raise NodeDied(process.name, code, process.tail())
+            if code is None and _stopped(process):
+                raise NodeDied(process.name, None, process.tail())
 
 
-def _wait(missing_now, what: str, timeout_s: float, launcher: Launcher | None) -> None:
-    deadline = time.monotonic() + timeout_s
-    while True:
-        if launcher is not None:
-            launcher.check_alive()
-        missing = missing_now()
-        if not missing:
-            return
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"{what} not up after {timeout_s:.0f} s: {sorted(missing)}")
-        time.sleep(0.05)
+def _stopped(process: NodeProcess) -> bool:
+    try:
+        stat = Path(f"/proc/{process.popen.pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] in ("T", "t")
+
+
+# Domains `private_domain` picks from: clear of the default 0 and of the test suite's 30-200.
+PRIVATE_DOMAINS = (201, 232)
+
+
+def private_domain(domain_id: int | None = None) -> tuple[int, dict[str, str]]:
+    """(domain id, environment) for node processes private to one command: `domain_id`, or a random
+    one of PRIVATE_DOMAINS, with localhost-only discovery."""
+    domain = random.randint(*PRIVATE_DOMAINS) if domain_id is None else int(domain_id)
+    return domain, dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")

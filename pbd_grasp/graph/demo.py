@@ -1,12 +1,11 @@
 """`pbd-grasp demo`: one whole Programming-by-Demonstration cycle, orchestrated without `ros2 launch`.
 
-Starts every node as its own OS process (pbd_grasp.launching), waits for the graph, then runs the
+Starts every node as its own OS process (pbd_grasp.graph.processes), waits for the graph, then runs the
 scenario of paper section 5 (Fig. 5): the simulated teacher moves an object with a grasp -> the
 recognizer says which object moved and where -> the classifier says which grasp -> the mapper plans
 the Barrett grasp -> hand_sim and hybrid_controller execute it at 1 kHz -> GraspResult. Every topic is
 recorded to an MCAP bag. A node that dies or stops is detected within one poll period (0.1 s) and
-named with its last log lines. This module drives the graph, so it uses rclpy (it is the launcher,
-not an algorithm).
+named with its last log lines (pbd_grasp.graph.client).
 """
 from __future__ import annotations
 
@@ -17,28 +16,23 @@ from pathlib import Path
 from typing import Callable
 
 import yaml
+from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
+from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
-from pbd_grasp.launching import (Launcher, NodeDied, NodeProcess, wait_for_services, wait_for_subscriber,
-                                 wait_for_topics)
+from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.processes import Launcher, ProcessWatch
 from pbd_grasp.resources import config_path
+from pbd_grasp.ros.messages import table_pose_msg
+from pbd_grasp.ros.qos import EVENTS, LATCHED
+from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns
 
 # Start order: the recorder first so that it sees every topic from its first message.
 NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_classifier",
          "object_recognizer", "grasp_mapper")
-SERVICES = {
-    "reset_scene": "/hand_sim/reset_scene",
-    "move_object": "/hand_sim/move_object",
-    "execute_grasp": "/hand_sim/execute_grasp",
-    "start_demonstration": "/glove/start_demonstration",
-}
-POLL_S = 0.1
+SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
+            "/glove/start_demonstration")
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
 UNRECORDED_TOPICS = r"/rosout|/parameter_events"
-RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
-
-
-class StepTimeout(RuntimeError):
-    """A scenario step did not finish in time; names the node it was waiting for."""
 
 
 @dataclass
@@ -85,7 +79,7 @@ class DemoReport:
 
     @property
     def success(self) -> bool:
-        return self.outcome == "force_closure"
+        return self.outcome == FORCE_CLOSURE
 
 
 def load_demo_config(path: Path | None = None) -> dict:
@@ -98,119 +92,40 @@ def _pose_tuple(pose) -> tuple[float, float, float]:
     return (round(pose.x, 4), round(pose.y, 4), round(pose.phi, 4))
 
 
-class _ProcessWatch:
-    """Raise NodeDied when a node process exits or is stopped (SIGSTOP, state T in /proc)."""
-
-    def __init__(self, launcher: Launcher):
-        self.launcher = launcher
-
-    def check(self) -> None:
-        self.launcher.check_alive()
-        for process in self.launcher.processes:
-            if _stopped(process):
-                raise NodeDied(process.name, None, process.tail())
-
-
-def _stopped(process: NodeProcess) -> bool:
-    try:
-        stat = Path(f"/proc/{process.popen.pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] in ("T", "t")
-
-
 class Cell:
-    """The running graph seen from the orchestrator's own rclpy node."""
+    """The running graph seen from the orchestrator: a GraphClient with the demo's inboxes."""
 
     def __init__(self, launcher: Launcher):
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-
-        from pbd_grasp.qos import EVENTS, LATCHED
-        from pbd_grasp_msgs.msg import (DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp,
-                                        ObjectDetectionArray)
-        from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
-
+        self.client = GraphClient("pbd_demo", watch=ProcessWatch(launcher))
         self.progress: Callable[[str], None] = print
-        self.watch = _ProcessWatch(launcher)
-        self.launcher = launcher
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("pbd_demo", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.inbox: dict[str, list] = {"human": [], "event": [], "plan": [], "result": [], "detections": []}
-        for key, msg_type, topic, qos in (
+        self.inbox = {key: self.client.collect(msg_type, topic, qos) for key, msg_type, topic, qos in (
             ("human", HumanGrasp, "/grasp/human", EVENTS),
             ("event", DemonstrationEvent, "/demo/event", EVENTS),
             ("plan", GraspPlan, "/grasp/plan", LATCHED),
             ("result", GraspResult, "/grasp/result", EVENTS),
-            ("detections", ObjectDetectionArray, "/objects/detections", LATCHED),
-        ):
-            self.node.create_subscription(msg_type, topic, self.inbox[key].append, qos)
-        self.phase = self.node.create_publisher(DemoPhase, "/demo/phase", EVENTS)
-        self.clients = {
-            "reset_scene": self.node.create_client(ResetScene, SERVICES["reset_scene"]),
-            "move_object": self.node.create_client(MoveObject, SERVICES["move_object"]),
-            "execute_grasp": self.node.create_client(ExecuteGrasp, SERVICES["execute_grasp"]),
-            "start_demonstration": self.node.create_client(StartDemonstration, SERVICES["start_demonstration"]),
-        }
-        self.types = {"ResetScene": ResetScene, "MoveObject": MoveObject, "ExecuteGrasp": ExecuteGrasp,
-                      "StartDemonstration": StartDemonstration, "DemoPhase": DemoPhase}
+            ("detections", ObjectDetectionArray, "/objects/detections", LATCHED))}
+        self.phase = self.client.node.create_publisher(DemoPhase, "/demo/phase", EVENTS)
 
     def close(self) -> None:
-        import rclpy
+        self.client.close()
 
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
-    def spin_until(self, done: Callable[[], bool], timeout_s: float, waiting_for: str, step: str):
-        """Spin until done() is true; NodeDied as soon as a process dies; StepTimeout after timeout_s."""
-        deadline = time.monotonic() + timeout_s
-        while not done():
-            self.watch.check()
-            if time.monotonic() > deadline:
-                raise StepTimeout(f"{step}: no answer from node '{waiting_for}' within {timeout_s:.0f} s")
-            self.executor.spin_once(timeout_sec=POLL_S)
-
-    def call(self, name: str, request, timeout_s: float, step: str):
-        """Call one of the cell's services; the node offering it is named when it fails.
-
-        Right after a server starts, Fast DDS can drop a response (the reply reader is not matched
-        yet), so an unanswered request is sent again every RETRY_S until timeout_s; every request
-        the orchestrator makes is safe to repeat.
-        """
-        client = self.clients[name]
-        owner = SERVICES[name].split("/")[1]
-        deadline = time.monotonic() + timeout_s
-        while True:
-            future = client.call_async(request)
-            try:
-                self.spin_until(future.done, min(RETRY_S, max(deadline - time.monotonic(), 0.0)), owner, step)
-                return future.result()
-            except StepTimeout:
-                client.remove_pending_request(future)
-                if time.monotonic() >= deadline:
-                    raise StepTimeout(f"{step}: no answer from node '{owner}' within {timeout_s:.0f} s") from None
+    def call(self, srv_type, service: str, request, timeout_s: float):
+        return self.client.call(srv_type, service, request, timeout_s)
 
     def publish_phase(self, phase: str) -> None:
         """Announce that the scene has reached `phase` now (images stamped from now on show it)."""
-        msg = self.types["DemoPhase"](phase=phase)
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg = DemoPhase(phase=phase)
+        msg.header.stamp = self.client.node.get_clock().now().to_msg()
         self.phase.publish(msg)
 
     def wait_new(self, key: str, since: int, timeout_s: float, waiting_for: str, step: str, accept=lambda m: True):
         """The first message on inbox[key] after index `since` that `accept` takes."""
-        box = self.inbox[key]
-        self.spin_until(lambda: any(accept(m) for m in box[since:]), timeout_s, waiting_for, step)
-        return next(m for m in box[since:] if accept(m))
+        return self.client.wait_new(self.inbox[key], since, timeout_s, f"{step}: node '{waiting_for}'", accept)
 
 
 def _table_pose(pose: dict):
-    from pbd_grasp_msgs.msg import TablePose
-
-    return TablePose(x=float(pose["x"]), y=float(pose["y"]), phi=float(pose.get("phi", 0.0)))
+    """A pbd_grasp_msgs/TablePose of a config/demo.yaml pose {x, y, phi}."""
+    return table_pose_msg(TablePose(float(pose["x"]), float(pose["y"]), float(pose.get("phi", 0.0))))
 
 
 def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
@@ -228,24 +143,23 @@ def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
     move_to = config["move_to"].get(target, config["move_to"]["default"])
 
     t = time.monotonic()
-    reset = cell.types["ResetScene"].Request(
-        object_names=list(objects), poses=[_table_pose(p) for p in objects.values()],
-        variant=opts.variant or scene["variant"], target=target)
-    answer = cell.call("reset_scene", reset, timeouts["recognition"], "reset scene")
+    reset = ResetScene.Request(object_names=list(objects), poses=[_table_pose(p) for p in objects.values()],
+                               variant=opts.variant or scene["variant"], target=target)
+    answer = cell.call(ResetScene, "/hand_sim/reset_scene", reset, timeouts["recognition"])
     if not answer.success:
         raise RuntimeError(f"hand_sim refused the scene: {answer.message}")
     since = len(cell.inbox["detections"])
-    cell.publish_phase("before")
+    cell.publish_phase(DemoPhase.BEFORE)
     before = cell.wait_new("detections", since, timeouts["recognition"], "object_recognizer", "scene before")
     report.timed("scene_before", t)
     say(f"[2/6] scene before: {', '.join(sorted(d.name for d in before.detections))}")
 
     t = time.monotonic()
-    start = cell.types["StartDemonstration"].Request(
+    start = StartDemonstration.Request(
         grasp_type=report.grasp_type, object_name=target, from_pose=_table_pose(objects[target]),
         to_pose=_table_pose(move_to), demonstrator=int(opts.demonstrator), seed=int(opts.seed))
     since_human = len(cell.inbox["human"])
-    answer = cell.call("start_demonstration", start, timeouts["recognition"], "start demonstration")
+    answer = cell.call(StartDemonstration, "/glove/start_demonstration", start, timeouts["recognition"])
     if not answer.accepted:
         raise RuntimeError(f"glove refused the demonstration: {answer.message}")
     say(f"[3/6] teacher moves the {target} with a {report.grasp_type} grasp ({answer.duration:.1f} s)")
@@ -255,13 +169,13 @@ def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
     report.timed("demonstration", t)
 
     t = time.monotonic()
-    moved = cell.types["MoveObject"].Request(object_name=target, pose=_table_pose(move_to))
-    answer = cell.call("move_object", moved, timeouts["recognition"], "move object")
+    moved = MoveObject.Request(object_name=target, pose=_table_pose(move_to))
+    answer = cell.call(MoveObject, "/hand_sim/move_object", moved, timeouts["recognition"])
     if not answer.success:
         raise RuntimeError(f"hand_sim could not move the {target}: {answer.message}")
     report.true_to_pose = _pose_tuple(_table_pose(move_to))
     since_event = len(cell.inbox["event"])
-    cell.publish_phase("after")
+    cell.publish_phase(DemoPhase.AFTER)
     event = cell.wait_new("event", since_event, timeouts["recognition"], "object_recognizer", "which object moved")
     report.recognized_object = event.object_name
     report.from_pose, report.to_pose = _pose_tuple(event.from_pose), _pose_tuple(event.to_pose)
@@ -278,8 +192,7 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
 
     t = time.monotonic()
     plan = cell.wait_new("plan", 0, timeouts["plan"], "grasp_mapper", "grasp plan",
-                         accept=lambda p: p.header.stamp.sec * 10**9 + p.header.stamp.nanosec
-                         >= event.header.stamp.sec * 10**9 + event.header.stamp.nanosec)
+                         accept=lambda p: stamp_ns(p.header.stamp) >= stamp_ns(event.header.stamp))
     report.barrett_grasp, report.approach_source, report.plan_id = (plan.barrett_grasp, plan.approach_source,
                                                                     plan.plan_id)
     report.timed("plan", t)
@@ -289,8 +202,8 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
 
     t = time.monotonic()
     since_result = len(cell.inbox["result"])
-    answer = cell.call("execute_grasp", cell.types["ExecuteGrasp"].Request(plan=plan), timeouts["recognition"],
-                       "execute grasp")
+    answer = cell.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan),
+                       timeouts["recognition"])
     if not answer.accepted:
         raise RuntimeError(f"hand_sim refused the plan: {answer.message}")
     result = cell.wait_new("result", since_result, timeouts["grasp"], "hand_sim", "grasp execution",
@@ -313,7 +226,7 @@ def node_parameters(node: str, opts: DemoOptions, bag_dir: Path, snapshot_dir: P
 
 
 def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dict | None = None) -> DemoReport:
-    """Start the graph, run the scenario, stop everything (bag finalized); raises NodeDied/StepTimeout.
+    """Start the graph, run the scenario, stop everything (bag finalized); raises NodeDied or GraphTimeout.
 
     execute_grasp=False runs the teacher's part only (no controller): the sample bags.
     recorder_params: extra recorder parameters (e.g. exclude_regex).
@@ -342,11 +255,11 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             launcher.start(node, params)
         cell = Cell(launcher)
         cell.progress = opts.progress
-        wait_for_services(cell.node, SERVICES.values(), config["timeouts_s"]["graph_up"], launcher)
-        wait_for_topics(cell.node, ["/hand/joint_states", "/glove/joint_states"], config["timeouts_s"]["graph_up"],
-                        launcher)
+        up_s = config["timeouts_s"]["graph_up"]
+        cell.client.wait_for_services(SERVICES, up_s)
+        cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
-        wait_for_subscriber(cell.node, "recorder", not_recorded, config["timeouts_s"]["graph_up"], launcher)
+        cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")

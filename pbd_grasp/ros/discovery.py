@@ -1,6 +1,6 @@
-"""The rclpy side of recording and playing: QoS conversion and message classes.
+"""The rclpy side of recording and playing: the QoS of discovered publishers and message classes by name.
 
-Import from nodes only: this module uses rclpy (the rest of :mod:`pbd_grasp.bag` does not).
+The recorder and player nodes use it; the bag files themselves are plain :mod:`pbd_grasp.bag`.
 """
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import importlib
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .metadata import qos_profile
+from pbd_grasp.bag.metadata import qos_profile
 
 
 def offered_qos(profile: QoSProfile) -> dict:

@@ -11,7 +11,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pbd_grasp.launching import Launcher, wait_for_topics
+from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
+
+from pbd_grasp.bag import read_metadata
+from pbd_grasp.demo_outputs import open_bag
+from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.processes import Launcher, ProcessWatch
+from pbd_grasp.ros.qos import EVENTS, LATCHED
 
 REPLAYED_TOPICS = ("/glove/joint_states", "/glove/tracker/wrist", "/camera/image_raw", "/camera/camera_info",
                    "/demo/phase")
@@ -54,8 +60,6 @@ def _recognition(event) -> Recognition:
 
 def recorded_recognition(bag: Path) -> Recognition:
     """The last /demo/event of the live run recorded in `bag` (read with rosbags)."""
-    from pbd_grasp.demo_outputs import open_bag
-
     with open_bag(bag) as reader:
         connections = [c for c in reader.connections if c.topic == "/demo/event"]
         if not connections:
@@ -81,44 +85,25 @@ class ReplayReport:
 def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None = None,
            progress=print) -> ReplayReport:
     """Play `bag` into fresh recognition nodes and compare what they recognize with the live run."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
-    from pbd_grasp.bag import read_metadata
-    from pbd_grasp.qos import EVENTS, LATCHED
-    from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
-
     bag = Path(bag)
     report = ReplayReport(str(bag), recorded_recognition(bag))
     meta = read_metadata(bag)
     deadline_s = timeout_s or meta.duration_ns * 1e-9 / rate + 60.0
     started = time.monotonic()
-    events, plans = [], []
-    context = Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node("pbd_replay", context=context)
-    node.create_subscription(DemonstrationEvent, "/demo/event", events.append, EVENTS)
-    node.create_subscription(GraspPlan, "/grasp/plan", plans.append, LATCHED)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        with Launcher(Path(out_dir) / "logs") as launcher:
+    with Launcher(Path(out_dir) / "logs") as launcher:
+        with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:
+            events = client.collect(DemonstrationEvent, "/demo/event", EVENTS)
+            plans = client.collect(GraspPlan, "/grasp/plan", LATCHED)
             for name in RECOGNITION_NODES:
                 launcher.start(name)
-            wait_for_topics(node, ["/demo/event", "/grasp/human", "/grasp/plan"], 60.0, launcher)
+            client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], 60.0)
             progress(f"replay: recognition nodes up; playing {bag} at {rate}x")
             launcher.start("player", {"bag": str(bag.resolve()), "rate": rate, "topics": list(REPLAYED_TOPICS),
                                       "wait_for_subscribers_s": 10.0})
-            end = time.monotonic() + deadline_s
-            while not (events and plans) and time.monotonic() < end:
-                for process in launcher.processes:
-                    if process.name != "player" and not process.alive:
-                        launcher.check_alive()
-                executor.spin_once(timeout_sec=0.1)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+            try:
+                client.spin_until(lambda: events and plans, deadline_s, "replay")
+            except TimeoutError:
+                pass
     report.wall_time_s = round(time.monotonic() - started, 2)
     if not events:
         report.differences = [f"no /demo/event within {deadline_s:.0f} s of replay"]

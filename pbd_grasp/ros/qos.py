@@ -1,4 +1,4 @@
-"""QoS profiles of the cell's topics (DESIGN.md). Import from nodes only: this module uses rclpy.
+"""QoS profiles of the cell's topics, for the nodes and the graph client.
 
 Every profile is reliable keep-last; they differ in depth and durability.
 """

@@ -1,0 +1,166 @@
+"""One graph client: everything that drives a running ROS graph from outside its nodes.
+
+`GraphClient` owns its own rclpy context, node and executor (so it never disturbs a process's other
+rclpy use), and gives the commands that start node processes (`pbd-grasp demo`, `grasp`, `replay`,
+`bench loop`, `make-bags`) the few things they need, each bounded in time:
+
+- `spin_until(done, timeout_s, what)`: spin until done() is true; `GraphTimeout` naming `what`
+  after timeout_s; `NodeDied` (pbd_grasp.graph.processes) as soon as a watched node process dies or
+  stops;
+- `call(service, request, timeout_s)`: a service call with a named timeout per call, re-sent every
+  retry_s while unanswered (every request the cell's clients make is safe to repeat);
+- `collect(msg_type, topic, qos)`: a subscription that appends every message to a list;
+- `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a timeout.
+"""
+from __future__ import annotations
+
+import os
+import re
+import time
+from collections.abc import Callable, Iterable
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+from pbd_grasp import limits
+from pbd_grasp.graph.processes import ProcessWatch
+
+POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
+RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
+
+
+class GraphTimeout(TimeoutError):
+    """A wait on the graph did not finish in time; the message names what was waited for."""
+
+
+class GraphClient:
+    """An rclpy node in a context of its own, driving the graph (use as a context manager).
+
+    Args:
+        name: the node's name (made unique with the process id).
+        domain_id: ROS_DOMAIN_ID of the context (None: the environment's).
+        watch: node processes to watch while waiting (None: none).
+    """
+
+    def __init__(self, name: str, domain_id: int | None = None, watch: ProcessWatch | None = None) -> None:
+        self.watch = watch
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(f"{name}_{os.getpid()}", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._clients: dict[str, object] = {}
+
+    def close(self) -> None:
+        """Destroy the node and shut the context down (idempotent)."""
+        if self.context.ok():
+            self.executor.shutdown()
+            self.node.destroy_node()
+            rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> GraphClient:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ waiting
+    def spin_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
+        """Spin until done() is true. Raises NodeDied as soon as a watched process dies or stops,
+        GraphTimeout naming `what` after timeout_s [s]."""
+        limits.bounded("timeout_s", timeout_s, 0.0, limits.MAX_WAIT_S)
+        deadline = time.monotonic() + timeout_s
+        while not done():
+            if self.watch is not None:
+                self.watch.check()
+            left = deadline - time.monotonic()
+            if left <= 0.0:
+                raise GraphTimeout(f"{what}: nothing within {timeout_s:g} s")
+            self.executor.spin_once(timeout_sec=min(POLL_S, left))
+
+    def spin_for(self, seconds: float) -> None:
+        """Serve callbacks for `seconds` [s] (a watched process dying still raises)."""
+        deadline = time.monotonic() + seconds
+        self.spin_until(lambda: time.monotonic() >= deadline, seconds + 1.0, "spin")
+
+    def call(self, srv_type, service: str, request, timeout_s: float, retry_s: float = RETRY_S):
+        """Call `service` and return its response; GraphTimeout naming the service and the node that
+        offers it (its first name part) when unanswered within timeout_s [s].
+
+        Right after a server starts, Fast DDS can drop a response (the reply reader is not matched
+        yet), so an unanswered request is sent again every retry_s.
+        """
+        client = self._clients.get(service)
+        if client is None:
+            client = self._clients[service] = self.node.create_client(srv_type, service)
+        owner = service.strip("/").split("/")[0]
+        deadline = time.monotonic() + timeout_s
+        while True:
+            future = client.call_async(request)
+            left = deadline - time.monotonic()
+            try:
+                self.spin_until(future.done, max(min(retry_s, left), 0.0), service)
+                return future.result()
+            except GraphTimeout:
+                client.remove_pending_request(future)
+                if time.monotonic() >= deadline:
+                    raise GraphTimeout(f"{service}: no answer from node '{owner}' within {timeout_s:g} s") from None
+
+    def collect(self, msg_type, topic: str, qos) -> list:
+        """Subscribe to `topic`; returns the list every message is appended to."""
+        box: list = []
+        self.node.create_subscription(msg_type, topic, box.append, qos)
+        return box
+
+    def wait_new(self, box: list, since: int, timeout_s: float, what: str, accept=lambda m: True):
+        """The first message of `box` after index `since` that `accept` takes (spinning meanwhile)."""
+        self.spin_until(lambda: any(accept(m) for m in box[since:]), timeout_s, what)
+        return next(m for m in box[since:] if accept(m))
+
+    # ------------------------------------------------------------------ discovery
+    def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
+        """Until every topic has a publisher; GraphTimeout naming the missing ones."""
+        wanted = set(topics)
+        self._discover(lambda: wanted - {name for name, _ in self.node.get_topic_names_and_types()}, "topics",
+                       timeout_s)
+
+    def wait_for_services(self, services: Iterable[str], timeout_s: float) -> None:
+        """Until every service is offered; GraphTimeout naming the missing ones."""
+        wanted = set(services)
+        self._discover(lambda: wanted - {name for name, _ in self.node.get_service_names_and_types()},
+                       "services", timeout_s)
+
+    def wait_for_subscriber(self, subscriber: str, exclude_regex: str, timeout_s: float) -> None:
+        """Until node `subscriber` subscribes to every topic now on the graph whose whole name does not
+        match `exclude_regex` (a scenario starts only once the recorder records everything: a message
+        sent before its subscription exists would be missing from the bag, as with `ros2 bag record`)."""
+        skip = re.compile(exclude_regex) if exclude_regex else None
+        node = self.node
+
+        def missing():
+            return {topic for topic, _ in node.get_topic_names_and_types()
+                    if not (skip and skip.fullmatch(topic))
+                    and not any(i.node_name == subscriber for i in node.get_subscriptions_info_by_topic(topic))}
+
+        self._discover(missing, f"subscriptions of '{subscriber}' to", timeout_s)
+
+    def wait_for_subscribers(self, topic_counts: dict[str, int], timeout_s: float) -> None:
+        """Until each topic has at least the given number of subscribers."""
+        def missing():
+            return {t for t, n in topic_counts.items() if self.node.count_subscribers(t) < n}
+
+        self._discover(missing, "subscribers of", timeout_s)
+
+    def _discover(self, missing_now: Callable[[], set], what: str, timeout_s: float) -> None:
+        left: set = set()
+
+        def done() -> bool:
+            nonlocal left
+            left = missing_now()
+            return not left
+
+        try:
+            self.spin_until(done, timeout_s, what)
+        except GraphTimeout:
+            raise GraphTimeout(f"{what} not up after {timeout_s:g} s: {sorted(left)}") from None

@@ -1,0 +1,91 @@
+"""One grasp through the two-process 1 kHz loop: hand_sim + hybrid_controller as node processes.
+
+`execute(plan)` starts both executables in a ROS domain of their own, asks hand_sim to execute the
+GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
+duration) and returns a summary of the GraspResult and the controller's last status.
+"""
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
+from pbd_grasp_msgs.srv import ExecuteGrasp
+
+from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+from pbd_grasp.ros.qos import EVENTS
+from pbd_grasp.vocabulary import stamp_s
+
+START_S = 60.0  # node processes up and matched [s]
+STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
+
+
+def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
+            log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None) -> dict:
+    """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
+    dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
+    per-tick log, <log_dir>/<plan_id>.npz)."""
+    snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
+    log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
+    domain, env = private_domain(domain_id)
+    progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} (localhost); logs in {log_dir}")
+    wall_start = time.perf_counter()
+    with Launcher(log_dir, env=env) as launcher, \
+            GraphClient("pbd_grasp_grasp", domain_id=domain, watch=ProcessWatch(launcher)) as client:
+        results = client.collect(GraspResult, "/grasp/result", EVENTS)
+        status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+        sim_params = {"object_names": [plan.object_name], "realtime": realtime,
+                      "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
+                      "variant": plan.object_variant, "camera_rate_hz": 0.0}
+        if snapshot_dir:
+            sim_params["snapshot_dir"] = str(snapshot_dir)
+        launcher.start("hand_sim", sim_params)
+        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
+        client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
+        client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+        answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
+        if not answer.accepted:
+            raise ValueError(f"hand_sim refused the grasp: {answer.message}")
+        client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
+                          "grasp result from hand_sim")
+        client.spin_for(STATUS_TAIL_S)
+        result = next(r for r in results if r.plan_id == plan.plan_id)
+        out = summary(result, [s for s in status if s.plan_id == plan.plan_id], time.perf_counter() - wall_start)
+    out["logs"], out["domain_id"] = str(log_dir), domain
+    if snapshot and snapshot_dir:
+        made = snapshot_dir / f"{plan.plan_id}.png"
+        if made.is_file():
+            shutil.move(str(made), snapshot)
+            out["snapshot"] = str(snapshot)
+    episode_log = log_dir / f"{plan.plan_id}.npz"
+    out["episode_log"] = str(episode_log) if episode_log.is_file() else None
+    return out
+
+
+def summary(result, status: list, wall_s: float) -> dict:
+    """The printed fields: the GraspResult's (grasp_force_n = the simulator's sum of the hand-object
+    contact normal forces) and the controller's last status (its grasp_force_n = the filtered pad
+    force the law controls), with the range of the latter after 3 s of simulated time."""
+    last = status[-1] if status else None
+    late = [s.grasp_force for s in status if stamp_s(s.header.stamp) >= 3.0]
+    return {
+        "outcome": result.outcome, "message": result.message, "plan_id": result.plan_id,
+        "object": result.object_name, "grasp": result.barrett_grasp,
+        "approach": [result.approach.theta, result.approach.phi, result.approach.psi],
+        "epsilon_l1": result.epsilon_l1, "volume_l1": result.volume_l1,
+        "contact_force_n": result.grasp_force,
+        "final_joint_angles_rad": list(result.final_joint_angles), "contacts": len(result.contacts),
+        "sim_time_s": result.sim_time, "wall_time_s": result.wall_time, "tick_timeouts": result.timeouts,
+        "total_wall_s": round(wall_s, 2),
+        "controller": None if last is None else {
+            "phase": last.phase, "watchdog_trips": last.watchdog_trips, "settled": last.settled,
+            "failed": last.failed, "pad_force_n": last.grasp_force, "force_setpoint_n": last.force_setpoint,
+            "pad_force_after_3s_n": [min(late), max(late)] if late else None,
+            "ticks": last.ticks, "rejected_inputs": last.rejected_inputs,
+            "update_p50_s": last.update_p50, "update_p99_s": last.update_p99,
+        },
+    }

@@ -1,0 +1,50 @@
+"""Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml)."""
+from pbd_grasp import limits
+from pbd_grasp.lockstep import SPIN_S, PacerSettings
+from pbd_grasp.parameters import Parameter, Schema
+from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
+
+NEXT_EPISODE = " (takes effect at the next episode)"
+
+
+def _check(values: dict) -> None:
+    PacerSettings(values["start_timeout_s"], values["tick_timeout_s"], values["resend_s"], values["realtime"])
+    names, poses = values["object_names"], values["object_poses"]
+    if len(poses) != 3 * len(names):
+        raise ValueError(f"parameter 'object_poses' needs x, y, phi for each of the {len(names)} object_names, "
+                         f"got {len(poses)} values")
+    if len(set(names)) != len(names):
+        raise ValueError(f"parameter 'object_names' repeats a name: {names}")
+    for i, name in enumerate(names):
+        limits.table_pose(f"parameter 'object_poses' of {name}", TablePose(*poses[3 * i:3 * i + 3]))
+
+
+SCHEMA = Schema("hand_sim", [
+    Parameter("realtime", False, "pace the 1 kHz steps to the wall clock instead of lockstep" + NEXT_EPISODE,
+              dynamic=True),
+    Parameter("start_timeout_s", 10.0, "no effort command for tick 0 this long after execute_grasp -> failed",
+              "s", 0.0, limits.MAX_WAIT_S, open_low=True, dynamic=True),
+    Parameter("tick_timeout_s", 0.05, "no command for the current tick this long -> step on the last one, "
+              "counted", "s", 0.0, 10.0, open_low=True, dynamic=True),
+    Parameter("resend_s", 0.02, "re-send the current state this often while its command is missing "
+              "(< tick_timeout_s)", "s", 0.0, 10.0, open_low=True, dynamic=True),
+    Parameter("spin_s", SPIN_S, "busy-poll this long for a command before blocking (0: block at once)",
+              "s", 0.0, 0.01, dynamic=True),
+    Parameter("camera_rate_hz", 1.0, "rate of /camera/image_raw while no episode runs (0 = off)", "Hz",
+              0.0, 60.0, dynamic=True),
+    Parameter("camera_width", 640, "camera image width", "px", 16, 4096, dynamic=True),
+    Parameter("camera_height", 480, "camera image height", "px", 16, 4096, dynamic=True),
+    Parameter("snapshot_dir", "", "folder for a PNG of every final grasp, <plan_id>.png ('' = none)",
+              dynamic=True),
+    Parameter("variant", "primitive", "object models of the initial scene", choices=VARIANTS),
+    Parameter("object_names", list(OBJECTS), "objects of the initial scene", choices=OBJECTS),
+    Parameter("object_poses", [-0.25, 0.12, 0.3, 0.05, 0.22, -0.4, 0.28, 0.15, 1.2, -0.28, -0.15, 0.0,
+                               0.30, -0.12, 0.0],
+              "x, y [m], phi [rad] per object of object_names, table frame"),
+    Parameter("arm_base_m", list(limits.ARM_BASE_M), "shoulder of the virtual arm in the world", "m",
+              -5.0, 5.0, length=3),
+    Parameter("reach_m", limits.REACH_M, "palm starts farther than this from the shoulder -> discarded_reach",
+              "m", 0.0, 5.0, open_low=True),
+    Parameter("breakaway_force_n", 3.0, "proximal-link contact force that releases the distal link", "N",
+              0.0, 100.0, open_low=True),
+], _check)
