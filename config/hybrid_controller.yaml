@@ -34,3 +34,5 @@ hybrid_controller:
     status_rate_hz: 10.0        # /controller/status and /diagnostics
     spin_s: 0.0005              # busy-poll this long for the next state before blocking [s] (0: block;
                                 # pbd_grasp/nodes/lockstep.py says why; `bench loop --spin-s` measures it)
+    episode_log_dir: ""         # if set: a per-tick log of every episode, <plan_id>.npz (Fig. 7 plots)
+    episode_log_max_s: 60.0     # longest episode log kept [s]

@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.plots import plot_grasp_log
-
-ACTUATED = ("spread", "f1_proximal", "f2_proximal", "f3_proximal")
+from pbd_grasp.vocabulary import ACTUATED_JOINTS, stamp_ns
 
 
 def open_bag(bag: Path):
@@ -48,9 +47,9 @@ def grasp_log(bag: Path) -> dict[str, np.ndarray]:
                   if c.topic in ("/hand/joint_states", "/hand/tactile", "/controller/status")]
         for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
-            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            stamp = stamp_ns(msg.header.stamp)
             if connection.topic == "/hand/joint_states":
-                index = [list(msg.name).index(n) for n in ACTUATED]
+                index = [list(msg.name).index(n) for n in ACTUATED_JOINTS]
                 joints[stamp] = np.asarray(msg.position)[index]
             elif connection.topic == "/hand/tactile":
                 pads[stamp] = np.asarray(msg.normal_force, dtype=float)[:3]

@@ -194,3 +194,84 @@ def test_bad_scene_requests_are_refused_and_the_node_keeps_running(launch_node, 
         target="bottle"))
     assert ok.success, ok.message
     assert sim.alive
+
+
+class LawController:
+    """A real hybrid controller in this process answering hand_sim's states (pbd_grasp.lockstep
+    pairing + pbd_grasp.control law); `drop_tick` ignores the first arrival of that tick's state."""
+
+    def __init__(self, node, drop_tick=None):
+        from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+        from pbd_grasp.lockstep import StatePairing
+        from pbd_grasp.parameters import schema_of
+
+        self.law = HybridController(ControllerParams.from_dict(schema_of("hybrid_controller").load()))
+        self.law.reset(Setpoints(spread_rad=0.0, force_n=5.0))
+        self.pairing = StatePairing()
+        self.drop_tick, self.dropped = drop_tick, False
+        self.trajectory = {}  # tick -> JointState positions
+        self.command = None
+        self._q = {}
+        self.node = node
+        self.cmd_pub = node.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
+        self.subs = [node.create_subscription(JointState, "/hand/joint_states", self._on_joints, LOCKSTEP),
+                     node.create_subscription(TactileArray, "/hand/tactile", self._on_tactile, LOCKSTEP)]
+
+    def close(self):
+        for sub in self.subs:
+            self.node.destroy_subscription(sub)
+        self.node.destroy_publisher(self.cmd_pub)
+
+    def _lost(self, tick) -> bool:
+        """True once: for the first arrival of drop_tick's state."""
+        if tick == self.drop_tick and not self.dropped:
+            self.dropped = True
+            return True
+        return False
+
+    def _on_joints(self, msg):
+        tick = tick_of(msg)
+        self._q[tick] = msg
+        self.trajectory.setdefault(tick, list(msg.position))
+
+    def _on_tactile(self, msg):
+        import pbd_grasp.lockstep as ls
+
+        joints = self._q.get(msg.tick)
+        if joints is None or self._lost(msg.tick):
+            return
+        stamp = msg.tick * 1_000_000
+        p = joints.position
+        self.pairing.joints(stamp, (p[0], p[1], p[3], p[5]))
+        if self.pairing.tactile_half(stamp, msg.tick, tuple(msg.normal_force)) == ls.STEP:
+            cmd = self.law.update(list(self.pairing.q), list(self.pairing.tactile), stamp * 1e-9)
+            self.command = HandCommand(tick=msg.tick, plan_id="wrap", joint_names=["spread", "f1", "f2", "f3"],
+                                       effort=cmd.tolist())
+        if self.command is not None:
+            self.cmd_pub.publish(self.command)
+
+
+def test_a_lost_state_is_resent_and_the_episode_stays_bit_identical_at_the_shipped_configuration(launch_node, graph):
+    """config/hand_sim.yaml as shipped (resend_s < tick_timeout_s): one state lost mid-episode is
+    re-sent, no tick times out, and the joint trajectory equals an undisturbed run's to the bit."""
+    launch_node("hand_sim", {"camera_rate_hz": 0.0, "object_names": ["rice_box"], "object_poses": [0.0, 0.0, 0.0]},
+                services=SERVICES)
+    plan = GraspPlan(plan_id="wrap", object_name="rice_box", object_variant="primitive",
+                     object_pose=TablePose(x=0.0, y=0.0, phi=0.0), barrett_grasp="wrap",
+                     preshape=[0.0, 0.0, 0.0, 0.0], approach=ApproachVector(theta=math.pi / 2, standoff=0.25),
+                     strategy="power", gains=[0.0] * 4, duration=0.4)
+    results = graph.collect(GraspResult, "/grasp/result", EVENTS)
+    runs = []
+    for drop in (None, 150):
+        controller = LawController(graph.node, drop)
+        graph.wait_for_subscribers({"/hand/effort_command": 1}, 10.0)
+        answer = graph.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), 20.0)
+        assert answer.accepted, answer.message
+        graph.spin_until(lambda n=len(runs): len(results) > n, 60.0, "the grasp result")
+        runs.append((controller, results[-1]))
+        controller.close()
+    (undisturbed, first), (disturbed, second) = runs
+    assert disturbed.dropped and first.timeouts == 0 and second.timeouts == 0
+    assert sorted(undisturbed.trajectory) == sorted(disturbed.trajectory) == list(range(400))
+    assert all(undisturbed.trajectory[k] == disturbed.trajectory[k] for k in range(400))
+    assert undisturbed.trajectory[399] != undisturbed.trajectory[0]  # the fingers moved

@@ -14,18 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
-from pbd_grasp.grasp_recognition.classifier import GraspClassifier
-from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
-from pbd_grasp.grasp_recognition.training import (
-    TEST_DEMONSTRATOR_START,
-    build_dataset,
-    fit,
-    generate,
-    plan_demonstrations,
-    segment_stream,
-)
 
 
 def add_arguments(parser) -> None:
@@ -49,8 +38,12 @@ def _percentiles_ms(values_s) -> dict:
             "max": float(v.max()), "mean": float(v.mean())}
 
 
-def _held_out(model: GraspClassifier, specs, variability, config) -> dict:
+def _held_out(model, specs, variability, config) -> dict:
     """Stream every spec; time the sample that ends each demonstration (segment + classify)."""
+    from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter
+    from pbd_grasp.grasp_recognition.training import generate
+
+
     truth, predicted, latency_s, per_sample_s, overlap, failures = [], [], [], [], [], 0
     for spec in specs:
         demo = generate(spec, variability)
@@ -88,6 +81,9 @@ def _held_out(model: GraspClassifier, specs, variability, config) -> dict:
 
 def _replay_invariance(model, specs, variability, config) -> dict:
     """Share of demonstrations classified identically with stamps x0.5 and x2 (= played 2x / 0.5x)."""
+    from pbd_grasp.grasp_recognition.training import generate, segment_stream
+
+
     same = 0
     for spec in specs:
         demo = generate(spec, variability)
@@ -136,6 +132,13 @@ def _save_png(confusion, accuracy, path: Path) -> str:
 
 
 def run(args) -> dict:
+    from pbd_grasp.glove.demonstrator import Variability
+    from pbd_grasp.grasp_recognition import TEST_DEMONSTRATOR_START
+    from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+    from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
+    from pbd_grasp.grasp_recognition.training import build_dataset, fit, plan_demonstrations
+
+
     started = time.perf_counter()
     variability, config = Variability.default(), SegmenterConfig.default()
     model = GraspClassifier.load(args.model)

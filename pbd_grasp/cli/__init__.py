@@ -2,13 +2,32 @@
 
 A verb module defines `register(subparsers)`, which adds its parser and sets `func=run`
 (`run(args) -> int`, the exit code). Modules are found by name, so adding a verb edits no list here.
+Verb, benchmark and experiment modules import only light modules at their top (rclpy, MuJoCo,
+OpenCV and matplotlib inside `run`), so that `--help` is quick. SIGTERM and SIGHUP end a verb like
+Ctrl-C: whatever it started is stopped on the way out, and the exit code is 128 + the signal's number.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
+
+
+class Stopped(BaseException):
+    """Raised in the main thread by SIGTERM or SIGHUP (like KeyboardInterrupt for SIGINT)."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+def _stop(signum, frame) -> None:
+    # Once: a second signal while the first unwinds (stopping node processes) must not cut that short.
+    for sig in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):
+        signal.signal(sig, signal.SIG_IGN)
+    raise Stopped(signum)
 
 
 def package_modules(package) -> list:
@@ -40,8 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _stop)
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print("pbd-grasp: interrupted", file=sys.stderr)
+        print("pbd-grasp: interrupted (SIGINT); everything it started is stopped", file=sys.stderr)
         return 130
+    except Stopped as stop:
+        print(f"pbd-grasp: stopped by {stop}; everything it started is stopped", file=sys.stderr)
+        return 128 + stop.signum

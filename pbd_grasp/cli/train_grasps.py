@@ -3,10 +3,7 @@ from __future__ import annotations
 
 import json
 
-from pbd_grasp.glove.demonstrator import Variability
-from pbd_grasp.grasp_recognition.classifier import default_model_path
-from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
-from pbd_grasp.grasp_recognition.training import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS, train_model
+from pbd_grasp.grasp_recognition import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
 
 
 def register(subparsers) -> None:
@@ -23,6 +20,11 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from pbd_grasp.glove.demonstrator import Variability
+    from pbd_grasp.grasp_recognition.classifier import default_model_path
+    from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
+    from pbd_grasp.grasp_recognition.training import train_model
+
     if args.demonstrators < 1 or args.trials < 1:
         print("train-grasps: --demonstrators and --trials must be >= 1")
         return 2

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from pbd_grasp.vocabulary import TICK_S
+
 # Paper eq. (1): rows = spread, total closure, centering (F1/F2 side vs. F3), stability (F1 vs. F2).
 PAPER_T = np.array(
     [
@@ -51,7 +53,7 @@ class ControllerParams:
     contact_threshold_n: float = 0.1
     ramp_s: float = 1.0
     filter_cutoff_hz: float = 10.0
-    dt_s: float = 0.001
+    dt_s: float = TICK_S
     torque_limit_nm: np.ndarray = field(default_factory=lambda: np.array([1.0, 1.5, 1.5, 1.5]))
     settle_tolerance: float = 0.1
     settle_hold_s: float = 0.5

@@ -64,7 +64,7 @@ def run(args) -> dict:
             cells.append((x, y))
             jobs.append(job)
     results = ctx.run(jobs, "bottle grid")
-    header = ["x_mm", "y_mm", "outcome", "epsilon_l1", "force_closure"]
+    header = ["x_mm", "y_mm", "outcome", "epsilon_l1", FORCE_CLOSURE]
     rows, ok = [], {}
     for (x, y), job in zip(cells, jobs):
         r = results[job.key][-1]

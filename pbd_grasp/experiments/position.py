@@ -11,7 +11,7 @@ import numpy as np
 
 from pbd_grasp import experience, sweep
 from pbd_grasp.experiments import common
-from pbd_grasp.vocabulary import BARRETT_GRASPS, KINEMATIC, MODES, OBJECTS
+from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, KINEMATIC, MODES, OBJECTS
 
 NAME = "position"
 DEFAULT_CASES = {"kinematic": ["rice_box:two_finger_thumb", "rice_box:precision_disc",
@@ -65,7 +65,7 @@ def add_arguments(p) -> None:
 def run(args) -> dict:
     ctx = common.Context(args)
     cases = [parse_case(c) for c in (args.case or DEFAULT_CASES[args.mode])]
-    header = ["object", "grasp", "mode", "distance_cm", "trials", "force_closure", "success_rate",
+    header = ["object", "grasp", "mode", "distance_cm", "trials", FORCE_CLOSURE, "success_rate",
               "source_id", "learned_quality"]
     rows = []
     for obj, grasp in cases:

@@ -12,7 +12,7 @@ import numpy as np
 
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case
-from pbd_grasp.vocabulary import KINEMATIC, SYMMETRIC_OBJECTS, TablePose
+from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, SYMMETRIC_OBJECTS, TablePose
 
 NAME = "rotation"
 PURPOSE = "rotation_error"
@@ -48,7 +48,7 @@ def run(args) -> dict:
     if args.max_deg < 1:
         raise ValueError(f"--max-deg must be >= 1, got {args.max_deg}")
     errors_deg = list(range(-args.max_deg, args.max_deg + 1))
-    header = ["object", "grasp", "error_deg", "force_closure", "quality"]
+    header = ["object", "grasp", "error_deg", FORCE_CLOSURE, "quality"]
     rows, table = [], []
     fig = common.figure(figsize=(7, 4))
     ax = fig.add_subplot()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case, success_by_distance
-from pbd_grasp.vocabulary import KINEMATIC, MODES, VARIANTS
+from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, MODES, VARIANTS
 
 NAME = "training"
 PURPOSE = "training_transfer"
@@ -32,7 +32,7 @@ def run(args) -> dict:
     ctx = common.Context(args)
     cases = [parse_case(c) for c in (args.case or DEFAULT_CASES)]
     header = ["object", "grasp", "trained_on", "evaluated_on", "mode", "distance_cm", "trials",
-              "force_closure", "success_rate", "source_id"]
+              FORCE_CLOSURE, "success_rate", "source_id"]
     rows, table = [], []
     fig = common.figure(figsize=(7, 4))
     ax = fig.add_subplot()

@@ -1,1 +1,8 @@
 """Grasp recognition from glove + tracker streams: features, live segmentation, classifier, training."""
+
+# The shipped model: demonstrators 0..TRAIN_DEMONSTRATORS-1, TRAIN_TRIALS demonstrations per type each;
+# held-out evaluations use demonstrators from TEST_DEMONSTRATOR_START on.
+TRAIN_DEMONSTRATORS = 24
+TRAIN_TRIALS = 4
+TRAIN_SEED = 0
+TEST_DEMONSTRATOR_START = 1000

@@ -17,11 +17,11 @@ import numpy as np
 from pbd_grasp.glove.demonstration import Demonstration, generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.grasp_recognition import TEST_DEMONSTRATOR_START, TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
 from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, Segment, SegmenterConfig
 from pbd_grasp.vocabulary import OBJECTS, TablePose
 
-TEST_DEMONSTRATOR_START = 1000
 _TABLE_HALF_M = 0.25  # start and goal poses are drawn within +-this of the table centre [m]
 
 
@@ -104,10 +104,7 @@ def fit(x: np.ndarray, y: np.ndarray, c: float = 1.0) -> GraspClassifier:
                            intercept=intercept)
 
 
-# The shipped model: demonstrators 0..TRAIN_DEMONSTRATORS-1, TRAIN_TRIALS demonstrations per type each.
-TRAIN_DEMONSTRATORS = 24
-TRAIN_TRIALS = 4
-TRAIN_SEED = 0
+__all__ = ["TEST_DEMONSTRATOR_START", "TRAIN_DEMONSTRATORS", "TRAIN_SEED", "TRAIN_TRIALS"]
 
 
 def train_model(variability: Variability, config: SegmenterConfig,

@@ -32,7 +32,17 @@ from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP, STATUS
 from pbd_grasp.sim import HandSimulator, SimParams
-from pbd_grasp.vocabulary import FAILED, HAND_DOF_NAMES, PLACED, TICK_NS, TICK_S, ObjectPlacement, TablePose, set_stamp
+from pbd_grasp.vocabulary import (
+    FAILED,
+    HAND_DOF_NAMES,
+    IDLE,
+    PLACED,
+    TICK_NS,
+    TICK_S,
+    ObjectPlacement,
+    TablePose,
+    set_stamp,
+)
 
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics while the node runs [s]
 
@@ -300,7 +310,7 @@ class HandSimNode(CellNode):
         pacer = self.pacer
         level = DiagnosticStatus.WARN if self.rejected or pacer.future_commands else DiagnosticStatus.OK
         status = DiagnosticStatus(name="hand_sim", hardware_id="barrett_hand_sim", level=level,
-                                  message="episode running" if self.plan is not None else "idle")
+                                  message="episode running" if self.plan is not None else IDLE)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ("plan_id", self.plan.plan_id if self.plan is not None else ""), ("tick", pacer.tick),
             ("rejected_commands", self.rejected), ("last_rejection", self.last_rejection),

@@ -1,0 +1,50 @@
+"""One vocabulary: outcome names, controller phases, joint and pad names are defined once
+(pbd_grasp.vocabulary) and imported everywhere; no other module spells them as string literals."""
+import ast
+from pathlib import Path
+
+from pbd_grasp_msgs.msg import GraspResult
+
+from pbd_grasp import vocabulary as v
+
+PACKAGE = Path(__file__).resolve().parent.parent / "pbd_grasp"
+NAMES = set(v.OUTCOMES) | set(v.CONTROLLER_PHASES) | {v.PLACED} | set(v.JOINT_NAMES[1:]) | set(v.PAD_NAMES)
+
+
+def literals(path: Path) -> list[tuple[int, str]]:
+    """String constants of a module that are not dict keys or docstrings."""
+    tree = ast.parse(path.read_text())
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Dict):
+            skip.update(id(k) for k in node.keys if k is not None)
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                skip.add(id(first.value))
+    return [(n.lineno, n.value) for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in skip]
+
+
+def test_no_module_but_the_vocabulary_spells_its_names():
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.name == "vocabulary.py":
+            continue
+        found += [f"{path.relative_to(PACKAGE)}:{line}: {text!r}" for line, text in literals(path) if text in NAMES]
+    assert not found, "\n".join(found)
+
+
+def test_the_messages_outcome_constants_are_the_vocabularys():
+    assert [getattr(GraspResult, name.upper()) for name in v.OUTCOMES] == list(v.OUTCOMES)
+
+
+def test_time_stamps_convert_both_ways():
+    class Stamp:
+        sec = nanosec = 0
+
+    stamp = Stamp()
+    v.set_stamp(stamp, 12 * v.NS_PER_S + 345)
+    assert (stamp.sec, stamp.nanosec) == (12, 345)
+    assert v.stamp_ns(stamp) == 12_000_000_345 and abs(v.stamp_s(stamp) - 12.000000345) < 1e-12
+    assert v.tick_of_ns(5 * v.TICK_NS) == 5
