@@ -23,7 +23,8 @@ os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
 from pbd_grasp.graph.client import GraphClient
 from pbd_grasp.graph.processes import Launcher, ProcessWatch
 
-_DOMAIN_ID = random.Random().randint(30, 200)
+# PBD_GRASP_TEST_DOMAIN_ID pins the domain (sessions that run side by side each take their own).
+_DOMAIN_ID = int(os.environ.get("PBD_GRASP_TEST_DOMAIN_ID") or random.Random().randint(30, 200))
 
 
 @pytest.fixture(scope="session", autouse=True)
