@@ -17,6 +17,17 @@
     <flag multiccd="enable" island="disable"/>
   </option>
   <size memory="4M"/>
+  <!-- Geom groups (MuJoCo Menagerie convention): geoms that are only seen are group 2 and never collide;
+       geoms that only collide are group 3 (MuJoCo renders groups 0-2 by default, so these are hidden).
+       Hand (group 1) and object (group 0) geoms are both seen and touched and keep their groups. -->
+  <default>
+    <default class="cell_visual">
+      <geom group="2" contype="0" conaffinity="0"/>
+    </default>
+    <default class="cell_collision">
+      <geom group="3"/>
+    </default>
+  </default>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="0"/>
@@ -33,25 +44,25 @@
   <worldbody>
     <light name="top" pos="0 -0.3 2.5" dir="0 0.1 -1" diffuse="0.6 0.6 0.6" castshadow="false"/>
     <!-- The floor is only seen, never touched (objects stay on the table). -->
-    <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="0" conaffinity="0"/>
+    <geom name="floor" type="plane" size="3 3 0.05" material="floor" class="cell_visual"/>
     <!-- Table: 1.2 m x 0.8 m top, 40 mm thick. The box is only seen; what objects and fingers touch is
          the plane "table_top" at its top face (low friction resting surface, mu 0.3): plane-cylinder,
          plane-box and plane-sphere contacts are analytic, box-cylinder ones need (multi-)CCD. A plane
          is infinite for collision; objects are always placed on the top (scene.validate_scene) and
-         approaches starting below it are discarded. Group 3: not rendered (no z-fighting with the box,
-         segmentation renders see the box). -->
+         approaches starting below it are discarded. The box and legs are group 2 (seen, never touched),
+         the plane group 3: not rendered (no z-fighting with the box, segmentation renders see the box). -->
     <body name="table" pos="0 0 0.73">
-      <geom name="table" type="box" size="0.6 0.4 0.02" material="table" contype="0" conaffinity="0"/>
+      <geom name="table" type="box" size="0.6 0.4 0.02" material="table" class="cell_visual"/>
       <geom name="table_top" type="plane" size="0.6 0.4 0.01" pos="0 0 0.02" contype="1" conaffinity="3"
-            friction="0.3 0.005 0.0001" group="3"/>
-      <geom name="table_leg0" type="box" size="0.025 0.025 0.355" pos="0.55 0.35 -0.375" contype="0"
-            conaffinity="0" material="table"/>
-      <geom name="table_leg1" type="box" size="0.025 0.025 0.355" pos="-0.55 0.35 -0.375" contype="0"
-            conaffinity="0" material="table"/>
-      <geom name="table_leg2" type="box" size="0.025 0.025 0.355" pos="0.55 -0.35 -0.375" contype="0"
-            conaffinity="0" material="table"/>
-      <geom name="table_leg3" type="box" size="0.025 0.025 0.355" pos="-0.55 -0.35 -0.375" contype="0"
-            conaffinity="0" material="table"/>
+            friction="0.3 0.005 0.0001" class="cell_collision"/>
+      <geom name="table_leg0" type="box" size="0.025 0.025 0.355" pos="0.55 0.35 -0.375" material="table"
+            class="cell_visual"/>
+      <geom name="table_leg1" type="box" size="0.025 0.025 0.355" pos="-0.55 0.35 -0.375" material="table"
+            class="cell_visual"/>
+      <geom name="table_leg2" type="box" size="0.025 0.025 0.355" pos="0.55 -0.35 -0.375" material="table"
+            class="cell_visual"/>
+      <geom name="table_leg3" type="box" size="0.025 0.025 0.355" pos="-0.55 -0.35 -0.375" material="table"
+            class="cell_visual"/>
     </body>
     <!-- Camera above-front of the table (teacher side, -y), looking at the table centre; 640x480 gives
          fx = fy = 240 / tan(fovy / 2) px. -->
