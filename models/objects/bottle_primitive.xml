@@ -1,9 +1,7 @@
-<!-- Bottle, primitive: cylinder radius 0.035 m, height 0.23 m, 0.5 kg (a filled 0.5 l bottle). -->
+<!-- Bottle, primitive: the body of bodies/bottle_primitive.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="bottle" childclass="object">
-      <freejoint name="bottle"/>
-      <geom name="bottle" type="cylinder" size="0.035 0.115" mass="0.5" material="bottle"/>
-    </body>
+    <include file="bodies/bottle_primitive.xml"/>
   </worldbody>
 </mujoco>

@@ -1,9 +1,7 @@
-<!-- Mug, primitive: solid cylinder radius 0.04 m, height 0.095 m, 0.3 kg (not hollow, no handle). -->
+<!-- Mug, primitive: the body of bodies/mug_primitive.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="mug" childclass="object">
-      <freejoint name="mug"/>
-      <geom name="mug" type="cylinder" size="0.04 0.0475" mass="0.3" material="mug"/>
-    </body>
+    <include file="bodies/mug_primitive.xml"/>
   </worldbody>
 </mujoco>

@@ -1,12 +1,7 @@
-<!-- Orange, detailed: slightly oblate (0.041, 0.041, 0.038) m with a stem nub. -->
+<!-- Orange, detailed: the body of bodies/orange_detailed.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="orange" childclass="object">
-      <freejoint name="orange"/>
-      <geom name="orange" type="ellipsoid" size="0.041 0.041 0.038" mass="0.199" condim="6"
-            friction="0.3 0.005 0.002" material="orange"/>
-      <geom name="orange_stem" type="cylinder" size="0.004 0.002" pos="0 0 0.038" mass="0.001"
-            rgba="0.3 0.4 0.1 1"/>
-    </body>
+    <include file="bodies/orange_detailed.xml"/>
   </worldbody>
 </mujoco>

@@ -1,10 +1,7 @@
-<!-- Orange, primitive: sphere of radius 0.04 m, 0.2 kg. Rolling friction keeps it from rolling away. -->
+<!-- Orange, primitive: the body of bodies/orange_primitive.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="orange" childclass="object">
-      <freejoint name="orange"/>
-      <geom name="orange" type="sphere" size="0.04" mass="0.2" condim="6" friction="0.3 0.005 0.002"
-            material="orange"/>
-    </body>
+    <include file="bodies/orange_primitive.xml"/>
   </worldbody>
 </mujoco>

@@ -1,9 +1,7 @@
-<!-- Rice box, primitive: one box 0.14 x 0.06 x 0.19 m, 0.5 kg. Frame at the box centre. -->
+<!-- Rice box, primitive: the body of bodies/rice_box_primitive.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="rice_box" childclass="object">
-      <freejoint name="rice_box"/>
-      <geom name="rice_box" type="box" size="0.07 0.03 0.095" mass="0.5" material="rice_box"/>
-    </body>
+    <include file="bodies/rice_box_primitive.xml"/>
   </worldbody>
 </mujoco>

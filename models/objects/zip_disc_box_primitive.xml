@@ -1,9 +1,7 @@
-<!-- Zip disc box, primitive: one box 0.11 x 0.11 x 0.045 m lying flat, 0.25 kg. Frame at the centre. -->
+<!-- Zip disc box, primitive: the body of bodies/zip_disc_box_primitive.xml under <worldbody>, at the world origin
+     (pbd_grasp.sim.scene includes this file and poses the object itself). -->
 <mujoco>
   <worldbody>
-    <body name="zip_disc_box" childclass="object">
-      <freejoint name="zip_disc_box"/>
-      <geom name="zip_disc_box" type="box" size="0.055 0.055 0.0225" mass="0.25" material="zip_disc_box"/>
-    </body>
+    <include file="bodies/zip_disc_box_primitive.xml"/>
   </worldbody>
 </mujoco>
