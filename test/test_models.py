@@ -1,15 +1,28 @@
-"""The MuJoCo models: every scene steps cleanly, the BH8-280 finger coupling and breakaway, pad forces."""
+"""The MuJoCo models: every scene steps cleanly, the BH8-280 finger coupling and breakaway, pad forces,
+models/scene.xml (the viewer scene) and the geom groups."""
 import mujoco
 import numpy as np
 import pytest
 
 from pbd_grasp.resources import share_path
 from pbd_grasp.sim import HandSimulator
-from pbd_grasp.vocabulary import OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose
+from pbd_grasp.sim.scene import table_to_world
+from pbd_grasp.vocabulary import JOINT_NAMES, OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose
 
 LAYOUT = {"rice_box": (-0.25, 0.12, 0.3), "zip_disc_box": (0.05, 0.25, -0.4), "mug": (0.28, 0.15, 1.2),
           "bottle": (0.0, -0.1, 0.0), "orange": (0.30, -0.15, 0.0)}
 ALL = [ObjectPlacement(n, TablePose(*p)) for n, p in LAYOUT.items()]
+
+
+def assert_no_warnings(data: mujoco.MjData) -> None:
+    assert not any(w.number for w in data.warning), [w.number for w in data.warning]
+
+
+def assert_objects_on_the_table(positions) -> None:
+    """Objects stay at their LAYOUT place (nothing fell through or jumped away); positions: name -> (x, y)."""
+    for name, (x, y, _) in LAYOUT.items():
+        px, py = positions[name]
+        assert abs(px - x) < 0.1 and abs(py - y) < 0.1, (name, px, py)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -23,12 +36,10 @@ def test_scene_steps_one_second_of_random_torques_without_warnings(target, varia
     for _ in range(1000):
         state = sim.step(rng.uniform(-limits, limits))
     assert not sim.diverged
-    assert not any(w.number for w in sim.data.warning), [w.number for w in sim.data.warning]
+    assert_no_warnings(sim.data)
     assert np.all(np.isfinite(state.joint_positions_rad))
-    # Objects stay on the table (nothing fell through or jumped away).
-    for name, (x, y, _) in LAYOUT.items():
-        pose = sim.object_pose(name)
-        assert abs(pose.x - x) < 0.1 and abs(pose.y - y) < 0.1, (name, pose)
+    poses = {name: sim.object_pose(name) for name in LAYOUT}
+    assert_objects_on_the_table({name: (pose.x, pose.y) for name, pose in poses.items()})
 
 
 def free_hand():
@@ -105,3 +116,73 @@ def test_a_known_weight_on_a_pad_reads_m_g_within_5_percent():
     reading = data.sensor("f3_pad").data[0]
     assert reading == pytest.approx(mass * 9.81, rel=0.05)
     assert data.sensor("f1_pad").data[0] == 0.0
+
+
+# ---------------------------------------------------------------- models/scene.xml and geom groups
+def scene_xml_model(tmp_path, monkeypatch) -> mujoco.MjModel:
+    """models/scene.xml, loaded from another working directory (its includes resolve from the file)."""
+    monkeypatch.chdir(tmp_path)
+    return mujoco.MjModel.from_xml_path(str(share_path("models", "scene.xml")))
+
+
+def test_scene_xml_holds_the_hand_and_the_five_objects_resting_at_the_layout(tmp_path, monkeypatch):
+    model = scene_xml_model(tmp_path, monkeypatch)
+    palm = model.body("palm")
+    assert palm.mocapid[0] == 0 and model.nmocap == 1
+    for joint in JOINT_NAMES:
+        model.joint(joint)  # KeyError if missing
+    assert model.nu == 7 and model.nsensor == 6
+    for name, (x, y, phi) in LAYOUT.items():
+        body = model.body(name)
+        joint = model.jnt_type[body.jntadr[0]]
+        assert body.jntnum[0] == 1 and joint == mujoco.mjtJoint.mjJNT_FREE, name
+        pos, quat = table_to_world(TablePose(x, y, phi), name, "primitive")
+        adr = model.jnt_qposadr[body.jntadr[0]]
+        np.testing.assert_allclose(model.qpos0[adr:adr + 3], pos, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(model.qpos0[adr + 3:adr + 7], quat, atol=1e-9, err_msg=name)
+
+
+def test_scene_xml_steps_one_second_of_random_controls_without_warnings(tmp_path, monkeypatch):
+    model = scene_xml_model(tmp_path, monkeypatch)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(7)
+    low, high = model.actuator_ctrlrange.T
+    steps = round(1.0 / model.opt.timestep)
+    for _ in range(steps):
+        data.ctrl[:] = rng.uniform(low, high)
+        mujoco.mj_step(model, data)
+    assert data.time == pytest.approx(1.0)
+    assert_no_warnings(data)
+    assert np.all(np.isfinite(data.qpos))
+    assert_objects_on_the_table({name: data.body(name).xpos[:2] for name in LAYOUT})
+    for name in LAYOUT:  # still resting: within 1 mm of the rest height
+        assert data.body(name).xpos[2] == pytest.approx(model.body(name).pos[2], abs=1e-3), name
+
+
+def test_scene_xml_table_cam_renders_as_the_simulator_does(tmp_path, monkeypatch):
+    model = scene_xml_model(tmp_path, monkeypatch)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    with mujoco.Renderer(model, height=480, width=640) as renderer:
+        renderer.update_scene(data, camera="table_cam")
+        image = renderer.render()
+    np.testing.assert_array_equal(image, HandSimulator(ALL, "primitive").render("table_cam", 640, 480))
+
+
+@pytest.mark.parametrize("which", ["scene.xml", "primitive", "detailed"])
+def test_geom_groups_separate_what_is_seen_from_what_collides(which, tmp_path, monkeypatch):
+    """Group 2: seen only (contype = conaffinity = 0); group 3: collision only (not rendered by
+    default); geoms that are both seen and touched: objects group 0, hand group 1."""
+    model = scene_xml_model(tmp_path, monkeypatch) if which == "scene.xml" else HandSimulator(ALL, which).model
+    palm = model.body("palm").id
+    for g in range(model.ngeom):
+        name, group = model.geom(g).name, model.geom_group[g]
+        collides = model.geom_contype[g] != 0 or model.geom_conaffinity[g] != 0
+        assert collides == (group != 2), (name, group)
+        root = model.body_rootid[model.geom_bodyid[g]]
+        if root == palm:
+            assert group == 1, name
+        elif model.body(root).name in OBJECTS:
+            assert group == 0, name
+        else:  # the cell: floor, table, legs seen only; the table-top plane collision only
+            assert group in (2, 3), name
