@@ -6,8 +6,8 @@
   <!-- Physics choices (README.md, "Physics", has the measurements behind each):
        1 ms step (the controller's rate). Euler integrator (joint damping is integrated implicitly by
        MuJoCo's Euler; implicitfast cost more, held grasps drift the same). Elliptic cones with impratio 10 keep
-       grasped objects from creeping (FACTS.md 5; pyramidal cones or impratio 1 let a held box creep
-       3-10x more). Newton converges in 1-3 iterations here; 30 is a cap, not a cost. No noslip pass
+       grasped objects from creeping (docs/facts.md section 5; pyramidal cones or impratio 1 let a held
+       box creep 3-10x more). Newton converges in 1-3 iterations here; 30 is a cap, not a cost. No noslip pass
        (+60 % per step; the grasps hold without it). Multi-CCD on (MuJoCo 4's default, stated here):
        flat faces against cylinders need several contact points, without them grasps wobble and fail.
        Island discovery off: a cell has one dynamic object, so there is never more than one island to

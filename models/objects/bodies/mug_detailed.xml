@@ -1,6 +1,6 @@
 <!-- Mug, detailed: hollow (wall 6 mm, 16 staves at radius 0.037 m, bottom 8 mm) with a handle on +x.
      Outer radius 0.04 m, height 0.095 m, 0.3 kg. Frame at the centre of the primitive cylinder.
-     The staves are written out by the snippet in README.md.
+     The staves were generated once (../README.md says how); edit them here.
      Body only: ../mug_detailed.xml puts it under <worldbody> for
      pbd_grasp.sim.scene, ../../scene.xml inside a posed <frame>. -->
 <mujoco>
