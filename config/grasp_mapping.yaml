@@ -1,4 +1,4 @@
-# THE human-to-Barrett grasp mapping (paper Fig. 1; FACTS.md section 1), read by pbd_grasp.mapping.
+# THE human-to-Barrett grasp mapping (paper Fig. 1; docs/facts.md section 1), read by pbd_grasp.mapping.
 # Ten human grasps of Cutkosky's taxonomy -> three BarrettHand grasps, each with its execution scheme:
 # preshape, strategy, retraction steps, force set-point and controller settings. Change it here only.
 #
@@ -55,7 +55,7 @@ human_grasps:
   adducted_thumb:     {<<: *wrap, cutkosky_number: 4}
   thumb_4_finger:     {<<: *two_finger_thumb, cutkosky_number: 6}
   thumb_index_finger: {<<: *two_finger_thumb, cutkosky_number: 9}
-  # The power sphere uses the disc preshape but is executed as a power grasp (FACTS.md section 1).
+  # The power sphere uses the disc preshape but is executed as a power grasp (docs/facts.md section 1).
   power_sphere:       {<<: *precision_disc, cutkosky_number: 11, strategy: power, retractions: 0,
                        retraction_distance_m: 0.0, preshape_rad: [1.0471975511965976, 0.0, 0.0, 0.0]}
   precision_disk:     {<<: *precision_disc, cutkosky_number: 12}

@@ -33,7 +33,7 @@ def share_dir() -> Path:
 
 
 def share_path(*parts: str) -> Path:
-    """Path below the share folder, e.g. share_path('models', 'scene', 'scene.xml')."""
+    """Path below the share folder, e.g. share_path('models', 'scene.xml')."""
     return share_dir().joinpath(*parts)
 
 

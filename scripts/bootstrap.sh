@@ -15,7 +15,7 @@ log() { echo "bootstrap: $*"; }
 digest() { cat "$@" 2>/dev/null | sha256sum | cut -d' ' -f1; }
 fresh() { [ -f "$STAMPS/$1" ] && [ "$(cat "$STAMPS/$1")" = "$2" ]; }
 
-# Children must re-run the wheels' LD_LIBRARY_PATH bootstrap for this venv (STACK.md).
+# Children must re-run the wheels' LD_LIBRARY_PATH bootstrap for this venv (docs/stack.md).
 unset _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
 # 1. A supported Python (3.10-3.12) and the venv.

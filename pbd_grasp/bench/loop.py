@@ -8,7 +8,7 @@ real-time mode releases tick k at wall time k ms (catching up after a stall, nev
 counts a tick late when its command arrives more than 0.5 ms after its release time
 (`late_fraction`); `release_late_fraction` counts the ticks whose state went out more than 0.5 ms
 after their due time (the simulated clock's jitter against the wall clock).
-Goals (issue 4): lockstep >= 2,000 steps/s; real-time 1,000 Hz with < 0.5 % late ticks.
+Goals: lockstep >= 2,000 steps/s; real-time 1,000 Hz with < 0.5 % late ticks.
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 arrays in and out) called every step, and kinematic closes/s (place_hand + kinematic_close +
 quality), on one core.
 
-Goal (issue 3): >= 30k steps/s. The scene is the bottle wrapped from the side (the fingers press on
+Goal: >= 30k steps/s. The scene is the bottle wrapped from the side (the fingers press on
 it under the 5 N force set-point) and the orange precision-disc grasp from above, all five objects on
 the table. Each dynamic case runs `--repeats` fresh grasps of `--steps` steps and reports the median
 rate; `mj_step_only_steps_per_s` is the physics alone in the same grasps (MuJoCo's own step timer:

@@ -1,6 +1,6 @@
 """Grasp-sweep speed: one 5-s dynamic grasp on one core, the 1,377 dynamic sweep, the 8,262 kinematic precision sweep.
 
-Goals (issue 7): <= 0.15 s wall per 5-s dynamic grasp on one core (the paper needed 120 s), the full
+Goals: <= 0.15 s wall per 5-s dynamic grasp on one core (the paper needed 120 s), the full
 1,377-approach dynamic sweep <= 90 s and the 8,262-attempt kinematic precision sweep <= 60 s on this
 2-core machine. Sweeps write a fresh temporary database (nothing is skipped). The machine is shared:
 each timed grasp also reports its CPU time (the thread's, so time lost to other tenants is not

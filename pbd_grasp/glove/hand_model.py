@@ -1,11 +1,11 @@
 """The simulated teacher's hand as an 18-sensor CyberGlove sees it, and the ten grasp postures.
 
-Sensor set: the usual 18-sensor CyberGlove (FACTS.md section 1): thumb rotation, MCP and IP flexion,
+Sensor set: the usual 18-sensor CyberGlove (docs/facts.md section 1): thumb rotation, MCP and IP flexion,
 thumb-index abduction; MCP and PIP flexion of index, middle, ring and little finger; the three
 remaining finger abductions; palm arch; wrist pitch and yaw. All angles in degrees in this module
 (postures are easier to read and check that way); the generator converts to radians.
 
-The ten grasp types are Cutkosky's leaf grasps chosen in FACTS.md section 1. Postures are joint
+The ten grasp types are Cutkosky's leaf grasps chosen in docs/facts.md section 1. Postures are joint
 angles of a reference hand (hand length ~19 cm) holding a reference object (grasp width 70 mm);
 they are our estimates of the taxonomy's drawings, not measurements.
 """
