@@ -14,20 +14,21 @@ from pathlib import Path
 
 import numpy as np
 
+from pbd_grasp.cli import _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--test-demonstrators", type=int, default=10,
+    parser.add_argument("--test-demonstrators", type=_args.count(1, 10_000), default=10,
                         help="held-out demonstrators (default %(default)s)")
-    parser.add_argument("--trials", type=int, default=3, help="demonstrations per type and person")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the test plan")
+    parser.add_argument("--trials", type=_args.count(1, 1000), default=3, help="demonstrations per type and person")
+    parser.add_argument("--seed", type=_args.seed, default=1, help="seed of the test plan")
     parser.add_argument("--model", default=None, help="model file (default: the package model)")
     parser.add_argument("--scales", default="0.5,1,1.5,2,2.5,3",
                         help="variability scales of the sweep, comma separated ('' = no sweep)")
-    parser.add_argument("--sweep-train-demonstrators", type=int, default=20)
-    parser.add_argument("--sweep-test-demonstrators", type=int, default=8)
-    parser.add_argument("--sweep-trials", type=int, default=2)
+    parser.add_argument("--sweep-train-demonstrators", type=_args.count(1, 10_000), default=20)
+    parser.add_argument("--sweep-test-demonstrators", type=_args.count(1, 10_000), default=8)
+    parser.add_argument("--sweep-trials", type=_args.count(1, 1000), default=2)
     parser.add_argument("--png", default="out/bench/classifier_confusion.png",
                         help="confusion-matrix image ('' = none)")
 

@@ -20,23 +20,24 @@ from pathlib import Path
 
 import numpy as np
 
+from pbd_grasp.cli import _args
 from pbd_grasp.lockstep import LATE_S, SPIN_S
-from pbd_grasp.vocabulary import PLACED, TICK_S, Approach, ObjectPlacement, TablePose
+from pbd_grasp.vocabulary import OBJECTS, PLACED, TICK_S, Approach, ObjectPlacement, TablePose
 
 GOALS = {"lockstep_steps_per_s": 2000.0, "realtime_rate_hz": 1000.0, "realtime_late_fraction": 0.005}
 FLOOR_S = 5.0  # longest run of each machine-floor loop [s]
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--seconds", type=float, default=20.0,
+    parser.add_argument("--seconds", type=_args.number(0.0, 3600.0, open_low=True), default=20.0,
                         help="wall time of each mode [s] (lockstep, then real-time)")
     parser.add_argument("--mode", choices=("both", "lockstep", "realtime"), default="both")
-    parser.add_argument("--object", default="rice_box")
-    parser.add_argument("--spin-s", type=float, default=SPIN_S,
+    parser.add_argument("--object", default="rice_box", choices=OBJECTS)
+    parser.add_argument("--spin-s", type=_args.number(0.0, 0.01), default=SPIN_S,
                         help=f"busy-poll window of both processes [s] (default {SPIN_S}, as the nodes)")
     parser.add_argument("--png", default="out/bench/loop_latency.png",
                         help="histogram of the command latency per mode ('' = none)")
-    parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a private random one)")
+    parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
 
 
 def machine_floor(seconds: float) -> dict:

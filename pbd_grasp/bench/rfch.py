@@ -14,20 +14,21 @@ import time
 
 import numpy as np
 
+from pbd_grasp.cli import _args
 from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--scenes", type=int, default=50, help="number of random scenes")
-    parser.add_argument("--seed", type=int, default=1234)
+    parser.add_argument("--scenes", type=_args.count(1, 100_000), default=50, help="number of random scenes")
+    parser.add_argument("--seed", type=_args.seed, default=1234)
     parser.add_argument("--model", default=None, help="model file (default: the node's model_file)")
     parser.add_argument("--variant", choices=("primitive", "detailed"), default="primitive",
                         help="object models of the scenes (the stored model is trained on the primitive ones)")
-    parser.add_argument("--repeats", type=int, default=3,
+    parser.add_argument("--repeats", type=_args.count(1, 100), default=3,
                         help="recognitions per frame; its time is their median (1: a single run)")
-    parser.add_argument("--min-visible", type=float, default=0.5,
+    parser.add_argument("--min-visible", type=_args.number(0.0, 1.0), default=0.5,
                         help="share of an object's pixels that must be visible for the goals [0..1]")
 
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pbd_grasp.cli import _args
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose
@@ -35,9 +36,11 @@ CASES = {  # target: (approach, preshape [rad])
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--steps", type=int, default=5000, help="steps per dynamic case (one 5-s grasp)")
-    parser.add_argument("--repeats", type=int, default=3, help="fresh grasps per dynamic case (median)")
-    parser.add_argument("--closes", type=int, default=100, help="kinematic closes per case")
+    parser.add_argument("--steps", type=_args.count(1, 10_000_000), default=5000,
+                        help="steps per dynamic case (one 5-s grasp)")
+    parser.add_argument("--repeats", type=_args.count(1, 1000), default=3,
+                        help="fresh grasps per dynamic case (median)")
+    parser.add_argument("--closes", type=_args.count(1, 100_000), default=100, help="kinematic closes per case")
     parser.add_argument("--variant", default="primitive", choices=("primitive", "detailed"))
 
 

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from pbd_grasp import approaches, sweep
+from pbd_grasp.cli import _args
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import BARRETT_GRASPS, DYNAMIC, FAILED, FORCE_CLOSURE, KINEMATIC, OBJECTS, POWER, PRECISION
 
@@ -28,9 +29,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--dynamic-grasp", default="two_finger_thumb", choices=BARRETT_GRASPS,
                         help="grasp of the dynamic sweep (the paper's rice-box fingertip grasp)")
     parser.add_argument("--precision-grasp", default="two_finger_thumb", choices=BARRETT_GRASPS)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--single", type=int, default=10, help="dynamic grasps timed on one core")
-    parser.add_argument("--grid", type=int, nargs=3, default=None, metavar=("N_THETA", "N_PHI", "N_PSI"),
+    parser.add_argument("--workers", type=_args.workers, default=2)
+    parser.add_argument("--single", type=_args.count(1, 10_000), default=10, help="dynamic grasps timed on one core")
+    parser.add_argument("--grid", type=_args.count(1, 1000), nargs=3, default=None, metavar=("N_THETA", "N_PHI",
+                        "N_PSI"),
                         help="sweep grid (default config/experience.yaml: 9 17 9)")
     parser.add_argument("--skip-sweeps", action="store_true", help="only the one-core timing")
 

@@ -59,6 +59,12 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    check = getattr(args, "check", None)
+    if check is not None:  # what the argument types alone cannot check (e.g. a pose on the table)
+        try:
+            check(args)
+        except ValueError as exc:
+            parser.exit(2, f"pbd-grasp {args.verb}: error: {exc}\n")
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _stop)
     try:

@@ -6,6 +6,10 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from pbd_grasp.cli import _args
+from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.vocabulary import OBJECTS, VARIANTS
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -14,15 +18,17 @@ def register(subparsers) -> None:
                     "recognize object, move and grasp, plan and execute the Barrett grasp at 1 kHz, "
                     "record every topic to an MCAP bag. Exit 0 only if the robot grasp reached force "
                     "closure. Defaults: config/demo.yaml.")
-    parser.add_argument("--object", dest="object_name", help="object the teacher moves (default rice_box)")
-    parser.add_argument("--grasp", dest="grasp_type", help="human grasp type the teacher uses (default large_diameter)")
-    parser.add_argument("--demonstrator", type=int, help="demonstrator index (hand size, calibration, style)")
-    parser.add_argument("--seed", type=int, help="seed of the demonstration")
-    parser.add_argument("--variant", choices=("primitive", "detailed"), help="object model the robot side simulates")
+    parser.add_argument("--object", dest="object_name", choices=OBJECTS,
+                        help="object the teacher moves (default rice_box)")
+    parser.add_argument("--grasp", dest="grasp_type", choices=GRASP_NAMES,
+                        help="human grasp type the teacher uses (default large_diameter)")
+    parser.add_argument("--demonstrator", type=_args.seed, help="demonstrator index (hand size, calibration, style)")
+    parser.add_argument("--seed", type=_args.seed, help="seed of the demonstration")
+    parser.add_argument("--variant", choices=VARIANTS, help="object model the robot side simulates")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop to the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run the 1 kHz loop as fast as it goes (default)")
-    parser.add_argument("--out", type=Path, default=None, help="output folder (default out/demo-<time>)")
+    parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
 

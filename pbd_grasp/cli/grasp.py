@@ -13,8 +13,9 @@ import json
 import math
 import os
 from dataclasses import replace
-from pathlib import Path
 
+from pbd_grasp import limits
+from pbd_grasp.cli import _args
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
 
 
@@ -24,27 +25,33 @@ def register(subparsers) -> None:
     p.add_argument("--object", default="rice_box", choices=OBJECTS)
     p.add_argument("--grasp", default="wrap", choices=BARRETT_GRASPS, help="Barrett grasp")
     p.add_argument("--variant", default="primitive", choices=VARIANTS)
-    p.add_argument("--approach", type=float, nargs=3, metavar=("THETA", "PHI", "PSI"),
+    p.add_argument("--approach", type=_args.angle, nargs=3, metavar=("THETA", "PHI", "PSI"),
                    help="approach [rad] (default: the grasp mapping's default for the object)")
-    p.add_argument("--standoff", type=float, help="palm start distance [m] (default: the mapping's)")
-    p.add_argument("--pose", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "PHI"),
+    p.add_argument("--standoff", type=_args.number(0.0, limits.MAX_STANDOFF_M, open_low=True),
+                   help="palm start distance [m] (default: the mapping's)")
+    p.add_argument("--pose", type=_args.angle, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "PHI"),
                    help="object pose on the table [m, m, rad]")
-    p.add_argument("--preshape", type=float, nargs=4, metavar=("SPREAD", "F1", "F2", "F3"),
-                   help="preshape [rad] (default: the mapping's)")
-    p.add_argument("--retractions", type=int, help="precision: times d is retracted (default: mapping)")
-    p.add_argument("--retraction-distance", type=float, help="precision: d [m] (default: mapping)")
-    p.add_argument("--force", type=float, help="grasp force set-point [N] (default: mapping, 5 N)")
-    p.add_argument("--gains", type=float, nargs=4, metavar=("SPREAD", "FORCE", "CENTER", "STAB"),
+    p.add_argument("--preshape", type=_args.number(0.0, limits.SPREAD_RANGE_RAD[1]), nargs=4,
+                   metavar=("SPREAD", "F1", "F2", "F3"), help="preshape [rad] (default: the mapping's)")
+    p.add_argument("--retractions", type=_args.count(0, limits.MAX_RETRACTIONS),
+                   help="precision: times d is retracted (default: mapping)")
+    p.add_argument("--retraction-distance", type=_args.number(0.0, limits.MAX_RETRACTION_M),
+                   help="precision: d [m] (default: mapping)")
+    p.add_argument("--force", type=_args.number(0.0, limits.MAX_FORCE_SETPOINT_N),
+                   help="grasp force set-point [N] (default: mapping, 5 N)")
+    p.add_argument("--gains", type=_args.number(0.0, limits.MAX_GAIN), nargs=4,
+                   metavar=("SPREAD", "FORCE", "CENTER", "STAB"),
                    help="diagonal of D; 0 0 0 0 = config/hybrid_controller.yaml (default: mapping)")
-    p.add_argument("--duration", type=float, help="simulated control time [s] (default: mapping, 5)")
+    p.add_argument("--duration", type=_args.number(0.0, limits.MAX_EPISODE_S, open_low=True),
+                   help="simulated control time [s] (default: mapping, 5)")
     p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
-    p.add_argument("--plot", type=Path, help="write a Fig.-7-style PNG of forces and joint angles")
-    p.add_argument("--snapshot", type=Path, help="write a PNG of the final grasp")
-    p.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of the episode [s]")
-    p.add_argument("--domain-id", type=int,
+    p.add_argument("--plot", type=_args.out_file, help="write a Fig.-7-style PNG of forces and joint angles")
+    p.add_argument("--snapshot", type=_args.out_file, help="write a PNG of the final grasp")
+    p.add_argument("--timeout", type=_args.timeout_s, default=300.0, help="wall-time limit of the episode [s]")
+    p.add_argument("--domain-id", type=_args.domain_id,
                    help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, check=planned_grasp)
 
 
 def planned_grasp(args):

@@ -10,6 +10,7 @@ import json
 import sys
 
 from pbd_grasp import approaches, experience, sweep
+from pbd_grasp.cli import _args
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import (
     BARRETT_GRASPS,
@@ -34,14 +35,16 @@ def register(subparsers) -> None:
                    help="kinematic: fingers close to contact; dynamic: 5 s at 1 kHz, hybrid controller")
     p.add_argument("--variant", default="detailed", choices=VARIANTS, help="object model trained on")
     p.add_argument("--generator", default="spherical", choices=("spherical", "cartesian", "random"))
-    p.add_argument("--grid", type=int, nargs=3, metavar=("N_THETA", "N_PHI", "N_PSI"),
+    p.add_argument("--grid", type=_args.count(1, 1000), nargs=3, metavar=("N_THETA", "N_PHI", "N_PSI"),
                    help="spherical grid size (default from config/experience.yaml: 9 17 9)")
-    p.add_argument("--count", type=int, default=200, help="random generator: number of approaches")
-    p.add_argument("--spacing", type=float, default=0.05, help="cartesian generator: spacing [m]")
-    p.add_argument("--workers", type=int, default=2, help="worker processes (0 = in this process)")
-    p.add_argument("--db", help="SQLite file (default: experience.default_db_path())")
-    p.add_argument("--seed", type=int, help="sweep seed (default from config/experience.yaml)")
-    p.add_argument("--mapping", help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
+    p.add_argument("--count", type=_args.count(1, 1_000_000), default=200,
+                   help="random generator: number of approaches")
+    p.add_argument("--spacing", type=_args.number(0.0, 1.0, open_low=True), default=0.05,
+                   help="cartesian generator: spacing [m]")
+    p.add_argument("--workers", type=_args.workers, default=2, help="worker processes (0 = in this process)")
+    p.add_argument("--db", type=_args.sqlite_db, help="SQLite file (default: experience.default_db_path())")
+    p.add_argument("--seed", type=_args.seed, help="sweep seed (default from config/experience.yaml)")
+    p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
     p.set_defaults(func=run)

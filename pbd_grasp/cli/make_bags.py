@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import shutil
 import sys
-from pathlib import Path
+
+from pbd_grasp.cli import _args
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {
@@ -19,9 +20,12 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("make-bags", help="record the sample demonstration bags (bags/)",
                                    description="Run the teacher's part of the demo once per human grasp "
                                                "type and keep each recording as bags/<grasp_type>/.")
-    parser.add_argument("--out", type=Path, default=None, help="folder for the bags (default: the package's bags/)")
-    parser.add_argument("--grasps", nargs="*", default=sorted(SAMPLE_OBJECTS), help="grasp types to record")
-    parser.add_argument("--demonstrator", type=int, default=None, help="demonstrator index (default config/demo.yaml)")
+    parser.add_argument("--out", type=_args.out_dir, default=None,
+                        help="folder for the bags (default: the package's bags/)")
+    parser.add_argument("--grasps", nargs="*", default=sorted(SAMPLE_OBJECTS), choices=sorted(SAMPLE_OBJECTS),
+                        help="grasp types to record")
+    parser.add_argument("--demonstrator", type=_args.seed, default=None,
+                        help="demonstrator index (default config/demo.yaml)")
     parser.set_defaults(func=run)
 
 

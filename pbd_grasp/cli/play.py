@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 
+from pbd_grasp.cli import _args
 from pbd_grasp.graph.processes import ros_arguments
 
 FLOAT_OPTIONS = ("rate", "start_offset_s", "clock_hz", "delay_s", "wait_for_subscribers_s")
@@ -16,20 +17,23 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("play", help="play a bag with its original timing (like ros2 bag play)",
                                    description=__doc__)
     parser.add_argument("bag", help="bag folder (with metadata.yaml) or .mcap file")
-    parser.add_argument("-r", "--rate", type=float, help="speed factor (default 1.0)")
+    parser.add_argument("-r", "--rate", type=_args.rate, help="speed factor (default 1.0)")
     parser.add_argument("-l", "--loop", action="store_true", default=None, help="repeat until stopped")
     parser.add_argument("--topics", nargs="+", help="play only these topics")
     parser.add_argument("-e", "--regex", "--include", dest="include_regex",
                         help="also play topics whose whole name matches this regex")
     parser.add_argument("-x", "--exclude-regex", "--exclude", dest="exclude_regex",
                         help="never play topics whose whole name matches this regex")
-    parser.add_argument("--start-offset", type=float, dest="start_offset_s", help="start this far in [s]")
-    parser.add_argument("--clock", type=float, nargs="?", const=40.0, dest="clock_hz",
+    parser.add_argument("--start-offset", type=_args.number(0.0, 1e9), dest="start_offset_s",
+                        help="start this far in [s]")
+    parser.add_argument("--clock", type=_args.number(0.0, 1000.0, open_low=True), nargs="?", const=40.0,
+                        dest="clock_hz",
                         help="publish /clock with the bag time at this rate [Hz] (default 40)")
-    parser.add_argument("-d", "--delay", type=float, dest="delay_s", help="sleep before playing [s]")
-    parser.add_argument("--wait-for-subscribers", type=float, dest="wait_for_subscribers_s",
+    parser.add_argument("-d", "--delay", type=_args.number(0.0, 3600.0), dest="delay_s",
+                        help="sleep before playing [s]")
+    parser.add_argument("--wait-for-subscribers", type=_args.number(0.0, 3600.0), dest="wait_for_subscribers_s",
                         help="wait up to this long until every played topic has a subscriber [s]")
-    parser.add_argument("--params-file", help="parameter YAML instead of config/player.yaml")
+    parser.add_argument("--params-file", type=_args.in_file, help="parameter YAML instead of config/player.yaml")
     parser.set_defaults(func=run)
 
 

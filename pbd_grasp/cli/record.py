@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 
+from pbd_grasp.cli import _args
 from pbd_grasp.graph.processes import ros_arguments
 
 
@@ -21,10 +22,11 @@ def register(subparsers) -> None:
                         help="also record topics whose whole name matches this regex")
     parser.add_argument("-x", "--exclude-regex", "--exclude", dest="exclude_regex",
                         help="never record topics whose whole name matches this regex")
-    parser.add_argument("-b", "--max-bag-size", type=int, help="split files at this size [bytes]; 0 = never")
-    parser.add_argument("--chunk-size", type=int, help="uncompressed MCAP chunk size [bytes]")
+    parser.add_argument("-b", "--max-bag-size", type=_args.count(0, 2**62),
+                        help="split files at this size [bytes]; 0 = never")
+    parser.add_argument("--chunk-size", type=_args.count(1024, 1 << 30), help="uncompressed MCAP chunk size [bytes]")
     parser.add_argument("--compression", choices=("zstd", "none"), help="chunk compression")
-    parser.add_argument("--params-file", help="parameter YAML instead of config/recorder.yaml")
+    parser.add_argument("--params-file", type=_args.in_file, help="parameter YAML instead of config/recorder.yaml")
     parser.set_defaults(func=run)
 
 

@@ -6,6 +6,8 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from pbd_grasp.cli import _args
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
@@ -13,9 +15,9 @@ def register(subparsers) -> None:
         description="Start object_recognizer, grasp_classifier and grasp_mapper, play the bag's glove, "
                     "tracker, camera and /demo/phase topics into them, and report the recognized object, "
                     "move and grasp beside the ones the live run recorded. Exit 0 when they agree.")
-    parser.add_argument("bag", type=Path, help="bag folder recorded by `pbd-grasp demo` or `make bags`")
-    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (0.5 .. 2 tested)")
-    parser.add_argument("--out", type=Path, default=Path("out/replay"), help="folder for the node logs")
+    parser.add_argument("bag", type=_args.in_dir, help="bag folder recorded by `pbd-grasp demo` or `make bags`")
+    parser.add_argument("--rate", type=_args.rate, default=1.0, help="playback speed factor (0.5 .. 2 tested)")
+    parser.add_argument("--out", type=_args.out_dir, default=Path("out/replay"), help="folder for the node logs")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.set_defaults(func=run)
 

@@ -3,19 +3,20 @@ from __future__ import annotations
 
 import json
 
+from pbd_grasp.cli import _args
 from pbd_grasp.grasp_recognition import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "train-grasps", help="train the grasp classifier (writes models/grasp_classifier/model.npz)")
-    parser.add_argument("--demonstrators", type=int, default=TRAIN_DEMONSTRATORS,
+    parser.add_argument("--demonstrators", type=_args.count(1, 10_000), default=TRAIN_DEMONSTRATORS,
                         help="training demonstrators 0..N-1 (default %(default)s)")
-    parser.add_argument("--trials", type=int, default=TRAIN_TRIALS,
+    parser.add_argument("--trials", type=_args.count(1, 1000), default=TRAIN_TRIALS,
                         help="demonstrations per grasp type and demonstrator (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=TRAIN_SEED, help="seed of the demonstration plan")
-    parser.add_argument("--scale", type=float, default=1.0, help="demonstrator variability scale")
-    parser.add_argument("--output", default=None, help="model file (default: the package model)")
+    parser.add_argument("--seed", type=_args.seed, default=TRAIN_SEED, help="seed of the demonstration plan")
+    parser.add_argument("--scale", type=_args.number(0.0, 10.0), default=1.0, help="demonstrator variability scale")
+    parser.add_argument("--output", type=_args.out_file, default=None, help="model file (default: the package model)")
     parser.set_defaults(func=run)
 
 

@@ -3,17 +3,19 @@ from __future__ import annotations
 
 import time
 
+from pbd_grasp.cli import _args
 from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("train-vision", help="train the RFCH object recognizer (renders the scene)")
-    parser.add_argument("--output", default=None,
+    parser.add_argument("--output", type=_args.out_file, default=None,
                         help="model file (default: the node's model_file below the share folder)")
-    parser.add_argument("--config", default=None, help="training parameter YAML (default config/rfch_training.yaml)")
+    parser.add_argument("--config", type=_args.in_file, default=None,
+                        help="training parameter YAML (default config/rfch_training.yaml)")
     parser.add_argument("--variant", default="primitive", choices=("primitive", "detailed"))
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=_args.seed, default=0)
     parser.set_defaults(func=run)
 
 

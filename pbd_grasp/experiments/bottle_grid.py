@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from pbd_grasp import sweep
+from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.vocabulary import DYNAMIC, FORCE_CLOSURE, MODES, TablePose
 
@@ -27,8 +28,9 @@ def add_arguments(p) -> None:
     common.add_common_arguments(p)
     p.add_argument("--mode", default=DYNAMIC, choices=MODES)
     p.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
-    p.add_argument("--spacing-mm", type=float, default=20.0, help="grid spacing [mm] (paper: 20)")
-    p.add_argument("--half-extent-mm", type=float, default=60.0, help="grid half width [mm]")
+    p.add_argument("--spacing-mm", type=_args.number(0.0, 200.0, open_low=True), default=20.0,
+                   help="grid spacing [mm] (paper: 20)")
+    p.add_argument("--half-extent-mm", type=_args.number(0.0, 200.0), default=60.0, help="grid half width [mm]")
 
 
 def grid_mm(spacing_mm: float, half_extent_mm: float) -> np.ndarray:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp import approaches, experience, sweep
+from pbd_grasp.cli import _args
 from pbd_grasp.mapping import GraspScheme
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import FORCE_CLOSURE, Approach, TablePose
@@ -17,13 +18,14 @@ from pbd_grasp.vocabulary import FORCE_CLOSURE, Approach, TablePose
 
 def add_common_arguments(p) -> None:
     """Options every experiment takes."""
-    p.add_argument("--db", help="grasp-experience SQLite file (default: experience.default_db_path())")
-    p.add_argument("--out", default="out/evaluate", help="folder for the CSV, PNG and markdown")
-    p.add_argument("--workers", type=int, default=2, help="worker processes (0 = in this process)")
-    p.add_argument("--grid", type=int, nargs=3, metavar=("N_THETA", "N_PHI", "N_PSI"),
+    p.add_argument("--db", type=_args.sqlite_db,
+                   help="grasp-experience SQLite file (default: experience.default_db_path())")
+    p.add_argument("--out", type=_args.out_dir, default="out/evaluate", help="folder for the CSV, PNG and markdown")
+    p.add_argument("--workers", type=_args.workers, default=2, help="worker processes (0 = in this process)")
+    p.add_argument("--grid", type=_args.count(1, 1000), nargs=3, metavar=("N_THETA", "N_PHI", "N_PSI"),
                    help="learning grid (default config/experience.yaml: 9 17 9)")
-    p.add_argument("--seed", type=int, help="seed (default from config/experience.yaml)")
-    p.add_argument("--mapping", help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
+    p.add_argument("--seed", type=_args.seed, help="seed (default from config/experience.yaml)")
+    p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from pbd_grasp import experience, sweep
+from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, KINEMATIC, MODES, OBJECTS
 
@@ -58,8 +59,8 @@ def add_arguments(p) -> None:
     p.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
     p.add_argument("--case", action="append", metavar="OBJECT:GRASP",
                    help="object and Barrett grasp (repeatable; default depends on --mode)")
-    p.add_argument("--trials", type=int, default=50, help="random directions per distance")
-    p.add_argument("--distances-cm", type=float, nargs="+", default=[0, 1, 2, 3, 4])
+    p.add_argument("--trials", type=_args.count(1, 10_000), default=50, help="random directions per distance")
+    p.add_argument("--distances-cm", type=_args.number(0.0, 50.0), nargs="+", default=[0, 1, 2, 3, 4])
 
 
 def run(args) -> dict:

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case
 from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, SYMMETRIC_OBJECTS, TablePose
@@ -27,7 +28,7 @@ def add_arguments(p) -> None:
     common.add_common_arguments(p)
     p.add_argument("--case", action="append", metavar="OBJECT:GRASP",
                    help="object and Barrett grasp (repeatable; default: Table 1 + bottle, orange)")
-    p.add_argument("--max-deg", type=int, default=30, help="largest rotation error tried [deg]")
+    p.add_argument("--max-deg", type=_args.count(0, 180), default=30, help="largest rotation error tried [deg]")
     p.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
 
 

@@ -7,6 +7,7 @@ primitive of the (hollow) mug "causes problems for some of the precision grasps"
 """
 from __future__ import annotations
 
+from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case, success_by_distance
 from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, MODES, VARIANTS
@@ -24,8 +25,8 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", default=KINEMATIC, choices=MODES)
     p.add_argument("--case", action="append", metavar="OBJECT:GRASP",
                    help=f"object and Barrett grasp (repeatable; default {DEFAULT_CASES})")
-    p.add_argument("--trials", type=int, default=20, help="random directions per distance")
-    p.add_argument("--distances-cm", type=float, nargs="+", default=[0, 1, 2, 3, 4])
+    p.add_argument("--trials", type=_args.count(1, 10_000), default=20, help="random directions per distance")
+    p.add_argument("--distances-cm", type=_args.number(0.0, 50.0), nargs="+", default=[0, 1, 2, 3, 4])
 
 
 def run(args) -> dict:
