@@ -6,23 +6,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from process_tree import children
 
 from pbd_grasp.cli import main
 
 NOT_SQLITE = Path(__file__)  # this file: not a database
-
-
-def children() -> set[int]:
-    """Process ids of this process's children."""
-    found = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == os.getpid():
-                    found.add(int(entry.name))
-            except (OSError, IndexError, ValueError):
-                pass
-    return found
 
 
 @pytest.fixture(scope="module")
@@ -101,11 +89,11 @@ def test_a_bad_argument_is_a_one_line_error_before_anything_starts(argv, message
         pytest.skip("no read-only folder here (not root: cannot mount; root: ignores permissions)")
     (tmp_path / "file").write_text("x")
     words = [w.format(file=tmp_path / "file", ro=read_only, not_sqlite=NOT_SQLITE, tmp=tmp_path) for w in argv.split()]
-    before = children()
+    before = set(children(os.getpid()))
     with pytest.raises(SystemExit) as done:
         main(words)
     err = capsys.readouterr().err
     assert done.value.code == 2
     assert message in err and "Traceback" not in err, err
     assert err.strip().splitlines()[-1].startswith(f"pbd-grasp {words[0]}")
-    assert children() == before
+    assert set(children(os.getpid())) == before

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from process_tree import alive, children
 
 from pbd_grasp.demo_outputs import topic_counts
 from pbd_grasp.nodes.cell_node import parse_published
@@ -67,30 +68,6 @@ def test_bag_holds_every_message_every_node_published(demo_run):
     assert {t: in_bag.get(t, 0) for t in published} == published
 
 
-def _children(pid: int) -> dict[int, str]:
-    """Direct child processes of pid -> their command lines."""
-    children = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-            children[int(entry.name)] = cmdline
-    return children
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 def test_a_node_killed_mid_run_stops_the_demo_naming_it(tmp_path, ros_env):
     out = tmp_path / "run"
     demo = subprocess.Popen([sys.executable, "-m", "pbd_grasp.cli", "demo", "--out", str(out)],
@@ -99,7 +76,7 @@ def test_a_node_killed_mid_run_stops_the_demo_naming_it(tmp_path, ros_env):
         for line in demo.stdout:
             if line.startswith("[3/6]"):  # the teacher is demonstrating: the classifier is needed now
                 break
-        nodes = _children(demo.pid)
+        nodes = children(demo.pid)
         victims = [pid for pid, cmd in nodes.items() if "grasp_classifier" in cmd]
         assert victims, "grasp_classifier process not found"
         os.kill(victims[0], signal.SIGKILL)
@@ -112,7 +89,7 @@ def test_a_node_killed_mid_run_stops_the_demo_naming_it(tmp_path, ros_env):
     assert "grasp_classifier" in stderr and "exited" in stderr
     assert time.monotonic() - killed_at < 60
     assert len(nodes) == 7
-    assert not [pid for pid in nodes if _alive(pid)], "node processes left running"
+    assert not [pid for pid in nodes if alive(pid)], "node processes left running"
     assert topic_counts(out / "bag")["/glove/joint_states"] > 0  # the bag was finalized and is readable
 
 

@@ -149,6 +149,7 @@ def run(args) -> dict:
     latencies: dict[str, np.ndarray] = {}
     with Launcher(tempfile.mkdtemp(prefix="bench_loop_"), env=env) as launcher, \
             GraphClient("bench_loop", domain_id=domain, watch=ProcessWatch(launcher)) as client:
+        client.refuse_other_cell(("hybrid_controller", "hand_sim"))
         launcher.start("hybrid_controller", {"spin_s": args.spin_s})
         peer = LockstepPeer(client, args.spin_s)
         peer.wait_for_controller()

@@ -43,11 +43,11 @@ def run(args) -> int:
     progress = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else \
         (lambda line: print(line, flush=True))
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
-                       seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress)
+                       seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
+                       alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True))
     try:
         report = run_demo(opts)
-    except NodeDied as exc:
-        print(f"pbd-grasp demo: {exc}", file=sys.stderr)
+    except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped
         return 3
     except (RuntimeError, ValueError, FileExistsError, TimeoutError) as exc:
         print(f"pbd-grasp demo: {exc}", file=sys.stderr)

@@ -1,4 +1,5 @@
 """`pbd-grasp grasp`: one grasp by the two-process loop (hand_sim + hybrid_controller), like Fig. 6/7.
+Exit code 0 on force closure, 1 when the grasp failed, 2 on a refusal or a timeout, 3 when a node died.
 
 Starts both node executables (in a ROS domain of their own, printed), asks hand_sim to execute one
 Barrett grasp on one object (place the hand on the approach, precision: retract, then 1 kHz lockstep
@@ -12,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from dataclasses import replace
 
 from pbd_grasp import limits
@@ -77,11 +79,20 @@ def planned_grasp(args):
 
 def run(args) -> int:
     from pbd_grasp.graph.grasp import execute
+    from pbd_grasp.graph.processes import NodeDied
     from pbd_grasp.ros.messages import plan_message
 
     plan = plan_message(planned_grasp(args), f"grasp_{args.object}_{args.grasp}_{os.getpid()}", args.variant)
-    out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                  domain_id=args.domain_id, progress=print if not args.json else lambda line: None)
+    say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
+    try:
+        out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
+                      domain_id=args.domain_id, progress=say)
+    except NodeDied as exc:
+        print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
+        return 3
+    except (TimeoutError, RuntimeError, ValueError) as exc:  # GraphTimeout, CellRunning, a refused plan
+        print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
+        return 2
     if args.plot and out["episode_log"]:
         from pbd_grasp.execution import EpisodeLog
         from pbd_grasp.plots import plot_episode

@@ -43,11 +43,14 @@ def run(args) -> int:
         work = out / f".{grasp}.work"
         shutil.rmtree(work, ignore_errors=True)
         opts = DemoOptions(object_name=SAMPLE_OBJECTS[grasp], grasp_type=grasp, demonstrator=args.demonstrator,
-                           out_dir=work, progress=lambda line: print(f"  {line}", flush=True))
+                           out_dir=work, progress=lambda line: print(f"  {line}", flush=True),
+                           alarm=lambda text: print(f"make-bags: {grasp}: {text}", file=sys.stderr, flush=True))
         print(f"make-bags: {grasp} on the {SAMPLE_OBJECTS[grasp]}", flush=True)
         try:
             run_demo(opts, execute_grasp=False, recorder_params={"exclude_regex": RECORDER_EXCLUDE})
-        except (NodeDied, RuntimeError, TimeoutError) as exc:
+        except NodeDied:  # said when it was noticed (alarm)
+            return 1
+        except (RuntimeError, TimeoutError) as exc:
             print(f"make-bags: {grasp}: {exc}", file=sys.stderr)
             return 1
         target = out / grasp

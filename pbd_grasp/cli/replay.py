@@ -36,7 +36,7 @@ def run(args) -> int:
         return 2
     try:
         report = replay(args.bag, args.out, args.rate, progress=lambda line: print(line, file=sys.stderr))
-    except (BagError, MetadataError, ValueError, FileNotFoundError, NodeDied, TimeoutError) as exc:
+    except (BagError, MetadataError, ValueError, FileNotFoundError, NodeDied, TimeoutError, RuntimeError) as exc:
         print(f"pbd-grasp replay: {exc}", file=sys.stderr)
         return 2
     if args.json:

@@ -28,10 +28,17 @@ from pbd_grasp.graph.processes import ProcessWatch
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
+# How long a command looks for another cell's nodes before it starts its own [s]: on localhost a node
+# is seen within ~0.2 s on a quiet machine; this leaves room for a busy one.
+DISCOVERY_S = 2.0
 
 
 class GraphTimeout(TimeoutError):
     """A wait on the graph did not finish in time; the message names what was waited for."""
+
+
+class CellRunning(RuntimeError):
+    """Nodes of another cell run on the domain a command was about to start its nodes in."""
 
 
 class GraphClient:
@@ -119,6 +126,23 @@ class GraphClient:
         return next(m for m in box[since:] if accept(m))
 
     # ------------------------------------------------------------------ discovery
+    def refuse_other_cell(self, names: Iterable[str], wait_s: float = DISCOVERY_S) -> None:
+        """Raise CellRunning when nodes named like any of `names` show up on this client's domain within
+        wait_s [s]: another cell runs there, and two would answer each other's requests."""
+        wanted = set(names)
+        found: set[str] = set()
+
+        def seen() -> bool:
+            found.update(n for n, _ in self.node.get_node_names_and_namespaces() if n in wanted)
+            return bool(found)
+
+        try:
+            self.spin_until(seen, wait_s, "discovery")
+        except GraphTimeout:
+            return
+        raise CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
+                          f"{', '.join(sorted(found))} already there; stop it or use another ROS_DOMAIN_ID")
+
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
         """Until every topic has a publisher; GraphTimeout naming the missing ones."""
         wanted = set(topics)

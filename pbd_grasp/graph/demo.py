@@ -10,6 +10,7 @@ named with its last log lines (pbd_grasp.graph.client).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,7 +21,7 @@ from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspRe
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
 from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, ProcessWatch
+from pbd_grasp.graph.processes import Launcher, NodeDied, ProcessWatch
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
@@ -47,6 +48,7 @@ class DemoOptions:
     out_dir: Path = Path("out/demo")
     variant: str | None = None
     progress: Callable[[str], None] = print
+    alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
 
 
 @dataclass
@@ -245,16 +247,16 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     report.bag = str(bag_dir)
     started = time.monotonic()
     launcher = Launcher(out / "logs")
-    cell = None
+    cell = Cell(launcher)
+    cell.progress = opts.progress
     try:
+        cell.client.refuse_other_cell(NODES)
         t = time.monotonic()
         for node in NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller"):
             params = node_parameters(node, opts, bag_dir, out)
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
-        cell = Cell(launcher)
-        cell.progress = opts.progress
         up_s = config["timeouts_s"]["graph_up"]
         cell.client.wait_for_services(SERVICES, up_s)
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
@@ -266,9 +268,11 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         event = teach(cell, config, opts, report)
         if execute_grasp:
             execute(cell, config, event, report)
+    except NodeDied as exc:
+        opts.alarm(f"{exc}\nstopping the other nodes (the recorder last)")
+        raise
     finally:
-        if cell is not None:
-            cell.close()
+        cell.close()
         _stop_recorder_last(launcher)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report

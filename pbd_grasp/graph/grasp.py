@@ -19,6 +19,7 @@ from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
+NODES = ("hand_sim", "hybrid_controller")
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 
@@ -37,6 +38,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
             GraphClient("pbd_grasp_grasp", domain_id=domain, watch=ProcessWatch(launcher)) as client:
         results = client.collect(GraspResult, "/grasp/result", EVENTS)
         status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+        client.refuse_other_cell(NODES)
         sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                       "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
                       "variant": plan.object_variant, "camera_rate_hz": 0.0}
@@ -44,6 +46,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
             sim_params["snapshot_dir"] = str(snapshot_dir)
         launcher.start("hand_sim", sim_params)
         launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        progress(f"grasp: started {', '.join(NODES)}")
         client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
         client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
         client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)

@@ -122,14 +122,14 @@ class Launcher:
             if not process.alive:
                 raise NodeDied(process.name, process.popen.returncode, process.tail())
 
-    def stop(self, process: NodeProcess, timeout_s: float = 5.0) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL the process group; returns the exit code."""
-        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+    def stop(self, process: NodeProcess, timeout_s: float = 5.0, interrupted: bool = False) -> int | None:
+        """Stop the process group: SIGCONT (a stopped process could not finish), SIGINT (unless
+        `interrupted`: already sent), then SIGTERM, then SIGKILL; returns the exit code."""
+        steps = ((None if interrupted else signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0))
+        for sig, wait_s in steps:
             if not process.alive:
                 break
-            try:
-                os.killpg(process.popen.pid, sig)
-            except ProcessLookupError:
+            if sig is not None and not _signal(process, sig):
                 break
             try:
                 process.popen.wait(wait_s)
@@ -141,17 +141,25 @@ class Launcher:
         """Stop every process (all get SIGINT at once, then each is waited for)."""
         for process in self.processes:
             if process.alive:
-                try:
-                    os.killpg(process.popen.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-        return {process.name: self.stop(process, timeout_s) for process in self.processes}
+                _signal(process, signal.SIGINT)
+        return {process.name: self.stop(process, timeout_s, interrupted=True) for process in self.processes}
 
     def __enter__(self) -> Launcher:
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+def _signal(process: NodeProcess, sig: int) -> bool:
+    """Send `sig` to the process group (after SIGCONT, so that a stopped process can act on it);
+    False when the group is gone."""
+    try:
+        os.killpg(process.popen.pid, signal.SIGCONT)
+        os.killpg(process.popen.pid, sig)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 class ProcessWatch:

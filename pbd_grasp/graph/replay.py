@@ -94,6 +94,7 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
         with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:
             events = client.collect(DemonstrationEvent, "/demo/event", EVENTS)
             plans = client.collect(GraspPlan, "/grasp/plan", LATCHED)
+            client.refuse_other_cell(RECOGNITION_NODES + ("player",))
             for name in RECOGNITION_NODES:
                 launcher.start(name)
             client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], 60.0)

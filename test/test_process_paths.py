@@ -1,0 +1,162 @@
+"""Every command that starts node processes stops every one of them on every way out: a signal (SIGTERM,
+SIGHUP, SIGINT), a timeout, a node that dies or is stopped, another cell on the domain. The recorder
+is stopped last and its bag finished; what went wrong is named at once."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from process_tree import alive, children
+
+from pbd_grasp.bag import read_metadata
+from pbd_grasp.demo_outputs import topic_counts
+from pbd_grasp.resources import share_path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+class Command:
+    """A `pbd-grasp` verb as a process; its output lines are collected with their arrival time."""
+
+    def __init__(self, *args: str):
+        self.process = subprocess.Popen([sys.executable, "-m", "pbd_grasp.cli", *args], stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True, env=dict(os.environ), cwd=REPO)
+        self.lines: list[tuple[float, str, str]] = []  # (monotonic time, 'out' | 'err', line)
+        self._readers = [threading.Thread(target=self._read, args=(stream, name), daemon=True)
+                         for stream, name in ((self.process.stdout, "out"), (self.process.stderr, "err"))]
+        for reader in self._readers:
+            reader.start()
+
+    def _read(self, stream, name: str) -> None:
+        for line in stream:
+            self.lines.append((time.monotonic(), name, line.rstrip("\n")))
+
+    def wait_for_line(self, start: str, timeout_s: float = 120.0) -> float:
+        """The arrival time of the first output line that starts with `start`."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            for t, _, line in list(self.lines):
+                if line.startswith(start):
+                    return t
+            assert self.process.poll() is None, f"ended with {self.process.returncode}: {self.text()}"
+            time.sleep(0.02)
+        pytest.fail(f"no line {start!r} within {timeout_s} s: {self.text()}")
+
+    def finish(self, timeout_s: float = 90.0) -> int:
+        """Its exit code; a command still running after timeout_s is stopped (SIGTERM: it stops its
+        nodes; SIGKILL after 30 s, then its nodes too) and the test fails."""
+        try:
+            return self.process.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            nodes = children(self.process.pid)
+            self.process.terminate()
+            try:
+                self.process.wait(30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                for pid in nodes:
+                    os.killpg(pid, signal.SIGKILL)
+            pytest.fail(f"still running after {timeout_s} s: {self.text()[-3000:]}")
+        finally:
+            for reader in self._readers:
+                reader.join(5)
+
+    def text(self, stream: str | None = None) -> str:
+        return "\n".join(line for _, name, line in self.lines if stream in (None, name))
+
+
+def nodes_of(command: Command, expected: int) -> dict[int, str]:
+    found = children(command.process.pid)
+    assert len(found) == expected, found
+    return found
+
+
+def assert_all_stopped(nodes: dict[int, str]) -> None:
+    deadline = time.monotonic() + 5.0  # a zombie is reaped by its parent, which has just exited
+    while time.monotonic() < deadline and any(alive(pid) for pid in nodes):
+        time.sleep(0.05)
+    assert not [cmd for pid, cmd in nodes.items() if alive(pid)], "node processes left running"
+
+
+def assert_finished_bag(bag: Path) -> None:
+    assert (bag / "metadata.yaml").is_file()
+    assert read_metadata(bag).message_count == sum(topic_counts(bag).values()) > 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp_path, ros_env, sig):
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo.wait_for_line("[3/6]")
+    nodes = nodes_of(demo, 7)
+    demo.process.send_signal(sig)
+    assert demo.finish() == 128 + sig
+    assert f"stopped by {signal.Signals(sig).name}" in demo.text("err") and "Traceback" not in demo.text()
+    assert_all_stopped(nodes)
+    assert_finished_bag(tmp_path / "run" / "bag")
+
+
+def test_a_node_killed_mid_run_is_named_within_a_second(tmp_path, ros_env):
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo.wait_for_line("[3/6]")  # the teacher is demonstrating: the classifier is needed now
+    nodes = nodes_of(demo, 7)
+    victim = next(pid for pid, cmd in nodes.items() if "grasp_classifier" in cmd)
+    os.kill(victim, signal.SIGKILL)
+    killed_at = time.monotonic()
+    named_at = demo.wait_for_line("pbd-grasp demo: node 'grasp_classifier' exited", 30.0)
+    assert demo.finish() == 3
+    assert named_at - killed_at < 1.0, f"named {named_at - killed_at:.2f} s after the kill"
+    assert_all_stopped(nodes)
+    assert_finished_bag(tmp_path / "run" / "bag")
+
+
+def test_a_stopped_recorder_is_named_and_its_bag_is_still_finished(tmp_path, ros_env):
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo.wait_for_line("[3/6]")
+    nodes = nodes_of(demo, 7)
+    os.kill(next(pid for pid, cmd in nodes.items() if "recorder" in cmd), signal.SIGSTOP)
+    demo.wait_for_line("pbd-grasp demo: node 'recorder' hangs", 30.0)
+    assert demo.finish() == 3
+    assert_all_stopped(nodes)
+    assert_finished_bag(tmp_path / "run" / "bag")  # SIGCONT before the stop: it could finish the file
+
+
+def test_another_cell_on_the_domain_is_refused_naming_it(launch_node, tmp_path):
+    launch_node("hand_sim", {"camera_rate_hz": 0.0}, services=["/hand_sim/reset_scene"])
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    assert demo.finish(60.0) == 2, demo.text()
+    assert "another cell runs on ROS_DOMAIN_ID=" in demo.text("err") and "hand_sim" in demo.text("err")
+    assert not (tmp_path / "run" / "bag").exists() and not children(demo.process.pid)
+
+
+def test_sighup_ends_a_grasp_and_sigterm_a_replay_with_their_nodes_stopped(tmp_path, ros_env):
+    grasp = Command("grasp", "--duration", "60", "--realtime")
+    grasp.wait_for_line("grasp: started")
+    nodes = nodes_of(grasp, 2)
+    time.sleep(3.0)  # into the episode
+    grasp.process.send_signal(signal.SIGHUP)
+    assert grasp.finish() == 128 + signal.SIGHUP and "stopped by SIGHUP" in grasp.text("err")
+    assert_all_stopped(nodes)
+
+    replay = Command("replay", str(share_path("bags") / "tripod"), "--out", str(tmp_path / "replay"))
+    replay.wait_for_line("replay: recognition nodes up")
+    time.sleep(1.0)  # the player plays
+    nodes = children(replay.process.pid)
+    assert len(nodes) == 4
+    replay.process.send_signal(signal.SIGTERM)
+    assert replay.finish() == 128 + signal.SIGTERM and "stopped by SIGTERM" in replay.text("err")
+    assert_all_stopped(nodes)
+
+
+def test_a_grasp_that_times_out_stops_its_nodes(tmp_path, ros_env):
+    grasp = Command("grasp", "--duration", "60", "--realtime", "--timeout", "2")
+    grasp.wait_for_line("grasp: started")
+    nodes = nodes_of(grasp, 2)
+    assert grasp.finish() == 2
+    assert "grasp result from hand_sim: nothing within 2 s" in grasp.text("err")
+    assert_all_stopped(nodes)
