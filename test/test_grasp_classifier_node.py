@@ -1,5 +1,6 @@
-"""grasp_classifier as a real process: bad samples are dropped with a logged reason, the node keeps
-running, and a recorded demonstration replayed ~5x faster than real time is still recognized."""
+"""grasp_classifier as a real process: bad samples (NaN, wrong names, out of order, one stamped in the
+far future) are dropped with a logged reason, the node keeps running, and a recorded demonstration
+replayed ~5x faster than real time is still recognized."""
 import math
 import time
 
@@ -57,6 +58,10 @@ def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launc
             late = JointState(name=list(SENSOR_NAMES), position=q.tolist())
             stamp(late, t0 + t - 5.0)  # out of order
             joints.publish(late)
+        if i == 200:  # one sample stamped in the far future must not poison the stream
+            future = JointState(name=list(SENSOR_NAMES), position=q.tolist())
+            stamp(future, 2**31 - 1)
+            joints.publish(future)
         executor.spin_once(timeout_sec=0.002)  # ~5x real time
     deadline = time.monotonic() + 10
     while not out:
@@ -70,3 +75,4 @@ def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launc
     log = launcher.processes[0].log_path.read_text()
     assert "non-finite" in log and "18 named sensors" in log and "unknown ['elbow']" in log
     assert "not after the previous" in log
+    assert "more than 10 s after the previous" in log

@@ -93,3 +93,44 @@ def test_two_processes_grasp_the_rice_box_to_force_closure(tmp_path):
     low, high = controller["pad_force_after_3s_n"]
     assert 4.5 <= low <= high <= 5.5  # within 10 % of the 5 N set-point after 3 s
     assert (tmp_path / "fig7.png").stat().st_size > 10_000
+
+
+def test_a_state_stamped_in_the_far_future_mid_episode_is_rejected_and_the_episode_finishes(launch_node, graph):
+    """One /hand/joint_states + /hand/tactile pair stamped 10^9 ticks ahead, injected while hand_sim and
+    the controller run an episode: rejected and counted, never the reference; the episode ends."""
+    from pbd_grasp_msgs.msg import ApproachVector, ControllerStatus, GraspPlan, GraspResult, TablePose, TactileArray
+    from pbd_grasp_msgs.srv import ExecuteGrasp
+    from sensor_msgs.msg import JointState
+
+    from pbd_grasp.ros.qos import EVENTS, LOCKSTEP
+    from pbd_grasp.vocabulary import JOINT_NAMES, TICK_NS, set_stamp
+
+    launch_node("hand_sim", {"camera_rate_hz": 0.0, "object_names": ["rice_box"], "object_poses": [0.0, 0.0, 0.0],
+                             "realtime": True}, services=["/hand_sim/execute_grasp"])
+    launch_node("hybrid_controller", topics=["/hand/effort_command"])
+    results = graph.collect(GraspResult, "/grasp/result", EVENTS)
+    status = graph.collect(ControllerStatus, "/controller/status", EVENTS)
+    js_pub = graph.node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
+    tac_pub = graph.node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
+    graph.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, 30.0)
+    graph.spin_until(lambda: js_pub.get_subscription_count() and tac_pub.get_subscription_count(), 10.0, "match")
+    plan = GraspPlan(plan_id="p_future", object_name="rice_box", object_variant="primitive",
+                     object_pose=TablePose(), barrett_grasp="wrap", preshape=[0.0] * 4, gains=[0.0] * 4,
+                     approach=ApproachVector(theta=math.pi / 2, standoff=0.25), strategy="power", duration=2.0)
+    assert graph.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), 20.0).accepted
+    graph.spin_for(0.5)  # mid-episode (real time: 2 s)
+    future_tick = 10**9
+    js = JointState(name=list(JOINT_NAMES), position=[0.0] * 7)
+    set_stamp(js.header.stamp, future_tick * TICK_NS)
+    tac = TactileArray(tick=future_tick, pad_names=["f1_pad", "f2_pad", "f3_pad"], normal_force=[9.0] * 3)
+    tac.header = js.header
+    js_pub.publish(js)
+    tac_pub.publish(tac)
+    graph.spin_until(lambda: results, 30.0, "the episode's result")
+    assert results[-1].plan_id == "p_future" and results[-1].sim_time == pytest.approx(2.0)
+    graph.spin_until(lambda: any(s.plan_id == "p_future" and s.rejected_inputs >= 2 for s in status), 5.0,
+                     "the rejection in the controller's status")
+    # The controller answered the real states after the injection (it would have ignored every one of
+    # them had the bogus pair become its reference): the hand stepped on its commands, not on timeouts.
+    last = [s for s in status if s.plan_id == "p_future"][-1]
+    assert last.ticks >= 2000 - results[-1].timeouts - 1 and results[-1].timeouts < 1000

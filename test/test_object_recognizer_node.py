@@ -82,3 +82,44 @@ def test_before_after_gives_the_moved_object_and_bad_images_are_survived(launch_
     assert abs(events[0].to_pose.x + 0.05) < 0.02 and abs(events[0].to_pose.y - 0.1) < 0.02
     assert not events[0].phi_defined
     assert process.alive
+
+
+def test_a_phase_stamped_in_the_future_is_refused_and_later_phases_still_give_the_event(launch_node, graph):
+    from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, ObjectDetectionArray
+    from sensor_msgs.msg import Image
+
+    from pbd_grasp.ros.qos import EVENTS, LATCHED, STREAM
+    from pbd_grasp.vision.scenes import SceneRenderer
+
+    process = launch_node("object_recognizer", services=["/object_recognizer/recognize"])
+    renderer = SceneRenderer()
+    images = graph.node.create_publisher(Image, "/camera/image_raw", STREAM)
+    phases = graph.node.create_publisher(DemoPhase, "/demo/phase", EVENTS)
+    events = graph.collect(DemonstrationEvent, "/demo/event", EVENTS)
+    detections = graph.collect(ObjectDetectionArray, "/objects/detections", LATCHED)
+    graph.spin_until(lambda: images.get_subscription_count() and phases.get_subscription_count(), 20.0, "match")
+    graph.spin_for(0.5)
+
+    def phase(name, ahead_s=0.0):
+        msg = DemoPhase(phase=name)
+        msg.header.stamp.sec = graph.node.get_clock().now().seconds_nanoseconds()[0] + int(ahead_s)
+        phases.publish(msg)
+        graph.spin_for(0.3)
+
+    def image(scene):
+        msg = _image_msg(renderer.render(scene))
+        msg.header.stamp = graph.node.get_clock().now().to_msg()
+        images.publish(msg)
+
+    phase(DemoPhase.BEFORE, ahead_s=10**6)  # a phase stamped 11 days ahead: its snapshot would never come
+    image(SCENE)
+    graph.spin_for(1.0)
+    log = process.log_path.read_text()
+    assert not detections and "phase 'before' dropped: stamped 99999" in log and "s in the future" in log
+    phase(DemoPhase.BEFORE)
+    image(SCENE)
+    graph.spin_until(lambda: detections, 15.0, "the 'before' detections")
+    phase(DemoPhase.AFTER)
+    image(MOVED)
+    graph.spin_until(lambda: events, 15.0, "the demonstration event")
+    assert events[0].object_name == "orange" and process.alive
