@@ -4,6 +4,8 @@ hand_sim:
     realtime: false          # true: pace the 1 kHz steps to the wall clock (catching up after stalls)
     start_timeout_s: 10.0    # no effort command for tick 0 this long after execute_grasp -> failed [s]
     tick_timeout_s: 0.05     # no command for the current tick this long -> hold the last one, count it [s]
+    rt_priority: 0           # SCHED_FIFO priority of the node's threads (middleware one above); 0 = off
+    lock_memory: true        # with rt_priority: mlockall (no page faults in the loop)
     spin_s: 0.0005           # busy-poll this long for the command before blocking [s] (0: block)
     resend_s: 0.02           # re-send the current state this often while its command is missing [s]
                              # (< tick_timeout_s: a lost state or command is re-sent before it times out)

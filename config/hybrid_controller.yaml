@@ -32,6 +32,8 @@ hybrid_controller:
     open_torque_nm: 0.2         # finger torque of the 'open' safe command [N m]
     default_force_setpoint_n: 5.0  # used when a plan's force_setpoint is 0 (paper: 5 N)
     status_rate_hz: 10.0        # /controller/status and /diagnostics
+    rt_priority: 0           # SCHED_FIFO priority of the node's threads (middleware one above); 0 = off
+    lock_memory: true        # with rt_priority: mlockall (no page faults in the loop)
     spin_s: 0.0005              # busy-poll this long for the next state before blocking [s] (0: block;
                                 # pbd_grasp/nodes/lockstep.py says why; `bench loop --spin-s` measures it)
     episode_log_dir: ""         # if set: a per-tick log of every episode, <plan_id>.npz (Fig. 7 plots)

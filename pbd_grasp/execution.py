@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.early_stop import EarlyStop
 from pbd_grasp.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
 
@@ -106,16 +107,19 @@ def approach_object(sim, plan: PlannedGrasp) -> str:
 
 def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = None,
                 params: ControllerParams | None = None, record: bool = False,
-                ) -> tuple[GraspOutcome, EpisodeLog | None]:
+                early_stop: EarlyStop | None = None) -> tuple[GraspOutcome, EpisodeLog | None]:
     """Execute `plan` on `sim` (a pbd_grasp.sim.HandSimulator, already reset to its scene).
 
     Args:
         controller: reused across episodes if given (reset here); else one is built from params
             (default: ControllerParams()).
         record: keep an EpisodeLog of every tick.
+        early_stop: end the episode as soon as these rules decide it (pbd_grasp.early_stop); None =
+            the plan's whole duration (the paper's protocol).
     Returns:
         The outcome (discarded_* when the approach is refused, simulation_error when MuJoCo
-        diverges, else the simulator's evaluation) and the log (None unless record).
+        diverges, else the simulator's evaluation at the end or at the early decision) and the log
+        (None unless record).
     """
     wall_start = time.perf_counter()
     controller = controller or HybridController(params or ControllerParams())
@@ -131,10 +135,16 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
     log = EpisodeLog.empty(n_ticks) if record else None
     state = sim.state()
     t_start = state.time_s
+    judge = early_stop.judge() if early_stop is not None else None
+    every = early_stop.every_ticks if early_stop is not None else 0
     for k in range(n_ticks):
         torque = controller.update(state.q_rad, state.tactile_n, state.time_s)
         if log is not None:
             log.record(k, state.time_s, state.q_rad, state.tactile_n, controller, torque)
+        if every and k % every == 0 and judge.update(state.time_s, controller, state, sim):
+            if log is not None:
+                log.truncate(k + 1)
+            break
         state = sim.step(torque)
         if sim.diverged:
             if log is not None:
@@ -147,7 +157,9 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
     outcome.sim_time_s = state.time_s - t_start
     outcome.wall_time_s = time.perf_counter() - wall_start
     verdict = controller.phase if not controller.failed else f"failed ({controller.failure})"
-    outcome.message = "; ".join(m for m in (outcome.message, f"controller {verdict}") if m)
+    early = f"decided early ({judge.decision}) at {judge.decided_at_s - t_start:.3f} s" if judge and judge.decision \
+        else ""
+    outcome.message = "; ".join(m for m in (outcome.message, f"controller {verdict}", early) if m)
     if log is not None:
         log.contact_time_s = controller.contact_time_s
     return outcome, log

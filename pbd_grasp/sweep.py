@@ -26,6 +26,7 @@ from typing import Iterable, Sequence
 from tqdm import tqdm
 
 from pbd_grasp import experience
+from pbd_grasp.early_stop import EarlyStop
 from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
 from pbd_grasp.vocabulary import (
     DYNAMIC,
@@ -77,6 +78,7 @@ class GraspJob:
     purpose: str = experience.LEARN
     source_id: int | None = None
     seed: int = 0
+    early_stop: bool = False
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -122,7 +124,8 @@ def _dynamic(sim, job: GraspJob, retraction_m: float) -> GraspOutcome:
     from pbd_grasp.execution import run_episode
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
-    return run_episode(sim, plan.with_retraction(retraction_m), controller=_controller())[0]
+    rules = EarlyStop() if job.early_stop else None
+    return run_episode(sim, plan.with_retraction(retraction_m), controller=_controller(), early_stop=rules)[0]
 
 
 def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
@@ -296,7 +299,7 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
 
 def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
                approaches: Iterable[Approach], settings: dict,
-               mapping_path: str | Path | None = None) -> list[GraspJob]:
+               mapping_path: str | Path | None = None, early_stop: bool = False) -> list[GraspJob]:
     """The learning jobs of one (object, variant, Barrett grasp, mode): one job per approach.
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
@@ -305,5 +308,6 @@ def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
     retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
     return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
-                     seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a))
+                     seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a),
+                     early_stop=early_stop and mode == DYNAMIC)
             for a in approaches]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 
 

@@ -1,76 +1,92 @@
 """Two-process 1 kHz loop: hybrid_controller (its own process) against a real MuJoCo hand stepped here.
 
 This process plays hand_sim's side of the lockstep protocol (pbd_grasp.lockstep; the peer is
-pbd_grasp.graph.loop_peer.LockstepPeer): per tick it publishes
-/hand/joint_states + /hand/tactile (stamp = sim time), waits for the /hand/effort_command of that
-tick and steps the simulator with it. Lockstep mode steps as fast as the commands come back;
-real-time mode releases tick k at wall time k ms (catching up after a stall, never skipping) and
-counts a tick late when its command arrives more than 0.5 ms after its release time
-(`late_fraction`); `release_late_fraction` counts the ticks whose state went out more than 0.5 ms
-after their due time (the simulated clock's jitter against the wall clock).
-Goals: lockstep >= 2,000 steps/s; real-time 1,000 Hz with < 0.5 % late ticks.
+pbd_grasp.graph.loop_peer.LockstepPeer): per tick it publishes /hand/joint_states + /hand/tactile +
+/clock (stamp = sim time), waits for the /hand/effort_command of that tick and steps the simulator with
+it. Lockstep mode steps as fast as the commands come back; real-time mode releases tick k at wall
+time k ms (catching up after a stall, never skipping). Each is run quiet and under a competing load
+(one CPU-bound process per core at normal priority, for the run only), with normal scheduling and,
+with --rt, under SCHED_FIFO (pbd_grasp.realtime) in both processes.
+
+Measured in the same run, for comparison: the limit of the loop (a raw ping-pong with the same QoS
+and lane against a process that answers at once: no simulator, no control law), and the machine's
+own floor (a bare Python loop paced to 1 kHz by busy waiting).
+Real time, per tick: late = the command came back more than 0.5 ms after the tick was due;
+miss = it came back after the next tick was due (1 ms); latency = state out -> its command back.
+Goals: lockstep >= 0.8 x the ping-pong quiet, >= 0.6 x under load; real time: 1,000 Hz held quiet and
+loaded, misses <= 1 % quiet and <= 5 % loaded, late <= 2 x the machine floor quiet.
 """
 from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.lockstep import LATE_S, SPIN_S
 from pbd_grasp.vocabulary import OBJECTS, PLACED, TICK_S, Approach, ObjectPlacement, TablePose
 
-GOALS = {"lockstep_steps_per_s": 2000.0, "realtime_rate_hz": 1000.0, "realtime_late_fraction": 0.005}
-FLOOR_S = 5.0  # longest run of each machine-floor loop [s]
+GOALS = {"lockstep_over_pingpong_quiet": 0.8, "lockstep_over_pingpong_loaded": 0.6, "realtime_rate_hz": 1000.0,
+         "realtime_miss_fraction_quiet": 0.01, "realtime_miss_fraction_loaded": 0.05,
+         "realtime_late_over_floor_quiet": 2.0}
+FLOOR_S = 5.0  # length of each machine-floor measurement [s]
+RT_PRIORITY = 40  # --rt: SCHED_FIFO priority of both processes' main threads (middleware threads 41)
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--seconds", type=_args.number(0.0, 3600.0, open_low=True), default=20.0,
-                        help="wall time of each mode [s] (lockstep, then real-time)")
-    parser.add_argument("--mode", choices=("both", "lockstep", "realtime"), default="both")
+    parser.add_argument("--seconds", type=_args.number(0.0, 3600.0, open_low=True), default=10.0,
+                        help="wall time of each run [s]")
     parser.add_argument("--object", default="rice_box", choices=OBJECTS)
     parser.add_argument("--spin-s", type=_args.number(0.0, 0.01), default=SPIN_S,
                         help=f"busy-poll window of both processes [s] (default {SPIN_S}, as the nodes)")
-    parser.add_argument("--png", default="out/bench/loop_latency.png",
-                        help="histogram of the command latency per mode ('' = none)")
+    parser.add_argument("--loads", choices=("quiet", "loaded", "both"), default="both",
+                        help="quiet, under the competing load, or both")
+    parser.add_argument("--rt", choices=("off", "on", "both"), default="both",
+                        help="normal scheduling, SCHED_FIFO (needs the privilege), or both")
+    parser.add_argument("--no-clock", action="store_true", help="publish no /clock per tick (its cost)")
+    parser.add_argument("--png", type=_args.out_file, default=Path("out/bench/loop_latency.png"),
+                        help="histogram of the command latency per run")
     parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
 
 
 def machine_floor(seconds: float) -> dict:
-    """What this machine allows without ROS: a bare Python loop paced to 1 kHz for `seconds` [s],
-    once by busy waiting and once by time.sleep; the fraction of its ticks that start more than
-    LATE_S after their due time (VM steal and wake-up latency). A two-process ROS loop cannot beat
-    the busy-wait number."""
-    floor = {}
-    for how in ("busy_wait", "sleep"):
-        n = int(seconds / TICK_S)
-        late = 0
-        start = time.perf_counter()
-        for k in range(n):
-            due = start + k * TICK_S
-            if how == "sleep":
-                if (left := due - time.perf_counter()) > 0:
-                    time.sleep(left)
-            else:
-                while time.perf_counter() < due:
-                    pass
-            if time.perf_counter() - due > LATE_S:
-                late += 1
-        floor[f"{how}_late_fraction"] = round(late / n, 5)
-    return floor
+    """What this machine allows without ROS: a bare Python loop paced to 1 kHz by busy waiting for
+    `seconds` [s]; the fraction of its ticks that start more than 0.5 ms (late) and 1 ms (miss) after
+    their due time (VM steal, preemption). A two-process ROS loop cannot beat it."""
+    n = int(seconds / TICK_S)
+    lateness = np.zeros(n)
+    start = time.perf_counter()
+    for k in range(n):
+        due = start + k * TICK_S
+        while time.perf_counter() < due:
+            pass
+        lateness[k] = time.perf_counter() - due
+    return {"late_fraction": round(float(np.mean(lateness > LATE_S)), 5),
+            "miss_fraction": round(float(np.mean(lateness > TICK_S)), 5),
+            "max_us": round(float(lateness.max()) * 1e6, 1)}
 
 
-def _loop(peer, sim, seconds: float, realtime: bool, tick0: int) -> tuple[dict, np.ndarray]:
-    """Run ticks for `seconds` of wall time; returns rate, latency and lateness statistics and the
+def _stats(latency: np.ndarray) -> dict:
+    return {"latency_p50_us": round(float(np.percentile(latency, 50)) * 1e6, 1),
+            "latency_p99_us": round(float(np.percentile(latency, 99)) * 1e6, 1),
+            "latency_max_us": round(float(latency.max()) * 1e6, 1)}
+
+
+def _loop(peer, sim, seconds: float, realtime: bool, clock: bool) -> tuple[dict, np.ndarray]:
+    """Ticks for `seconds` of wall time (sim None: the ping-pong, no stepping); statistics and the
     (ticks,) command latencies [s]."""
     n_max = int(seconds / TICK_S) * (1 if realtime else 20)  # lockstep: up to 20x real time
-    latency = np.zeros(n_max)
-    late = release_late = 0
-    state = sim.state()
+    latency, from_due = np.zeros(n_max), np.zeros(n_max)
+    state = sim.state() if sim is not None else None
+    positions = state.joint_positions_rad if state is not None else np.zeros(7)
+    pads = state.tactile_n if state is not None else np.zeros(3)
+    peer.state_out.clock_every = 1 if clock else 0
     start = time.perf_counter()
     k = 0
     while k < n_max:
@@ -80,96 +96,146 @@ def _loop(peer, sim, seconds: float, realtime: bool, tick0: int) -> tuple[dict, 
         elif time.perf_counter() - start > seconds:
             break
         sent = time.perf_counter()
-        if realtime and sent - due > LATE_S:
-            release_late += 1
-        peer.send_state(tick0 + k, state.joint_positions_rad, state.tactile_n)
-        cmd = peer.command_for(tick0 + k)
+        peer.send_state(k, positions, pads)
+        cmd = peer.command_for(k)
         latency[k] = peer.command_time - sent
-        if realtime and peer.command_time - due > LATE_S:
-            late += 1
-        state = sim.step(cmd.effort)
+        from_due[k] = peer.command_time - due
+        if sim is not None:
+            state = sim.step(cmd.effort)
+            positions, pads = state.joint_positions_rad, state.tactile_n
         k += 1
     wall = time.perf_counter() - start
-    lat = latency[:k]
-    result = {"ticks": k, "wall_s": round(wall, 3), "rate_hz": round(k / wall, 1),
-              "latency_p50_us": round(float(np.percentile(lat, 50)) * 1e6, 1),
-              "latency_p99_us": round(float(np.percentile(lat, 99)) * 1e6, 1),
-              "load_avg_1min": round(os.getloadavg()[0], 2)}
+    result = {"ticks": k, "wall_s": round(wall, 3), "rate_hz": round(k / wall, 1), **_stats(latency[:k]),
+              "state_resends": peer.resends, "load_avg_1min": round(os.getloadavg()[0], 2)}
     if realtime:
-        result["late_fraction"] = round(late / k, 5)
-        result["release_late_fraction"] = round(release_late / k, 5)
-    result["state_resends"] = peer.resends
+        result["late_fraction"] = round(float(np.mean(from_due[:k] > LATE_S)), 5)
+        result["miss_fraction"] = round(float(np.mean(from_due[:k] > TICK_S)), 5)
     peer.resends = 0
-    return result, lat
+    return result, latency[:k]
 
 
-def _save_png(latencies: dict[str, np.ndarray], result: dict, path: Path) -> str:
-    """Histogram of the (ticks,) command latencies [s] per mode, with the 0.5 ms line; its path."""
+def competing_load(seconds: float) -> list[subprocess.Popen]:
+    """One CPU-bound process per core at normal priority, ending on its own after `seconds` [s]."""
+    code = f"import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() < end:\n    pass\n"
+    return [subprocess.Popen([sys.executable, "-c", code]) for _ in range(os.cpu_count() or 1)]
+
+
+def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:
+    """Histogram of the (ticks,) command latencies [s] per run, with the 0.5 ms and 1 ms lines."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    bins = np.geomspace(50e-6, 20e-3, 80)
-    for mode, lat in latencies.items():
-        stats = result[mode]
-        ax.hist(np.clip(lat, bins[0], bins[-1]), bins=bins, histtype="step", linewidth=1.5,
-                label=f"{mode}: {stats['rate_hz']:.0f} steps/s, p50 {stats['latency_p50_us']:.0f} us, "
-                      f"p99 {stats['latency_p99_us']:.0f} us")
-    ax.axvline(LATE_S, color="k", linestyle="--", linewidth=1, label="0.5 ms")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("command latency: state published -> its command back [s]")
-    ax.set_ylabel("ticks")
-    floor = result["machine_floor"]["busy_wait_late_fraction"]
-    ax.set_title(f"Two-process 1 kHz loop, spin_s {result['spin_s'] * 1e3:g} ms "
-                 f"(a bare busy-wait loop: {100 * floor:.1f} % of ticks > 0.5 ms late)", fontsize=10)
-    ax.legend(fontsize=8)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    bins = np.geomspace(50e-6, 50e-3, 90)
+    for name, lat in latencies.items():
+        ax.hist(np.clip(lat, bins[0], bins[-1]), bins=bins, histtype="step", linewidth=1.2,
+                label=f"{name}: p50 {np.percentile(lat, 50) * 1e6:.0f} us, p99 {np.percentile(lat, 99) * 1e6:.0f} us")
+    for x, style in ((LATE_S, "--"), (TICK_S, ":")):
+        ax.axvline(x, color="k", linestyle=style, linewidth=1)
+    ax.set(xscale="log", yscale="log", xlabel="command latency: state published -> its command back [s]",
+           ylabel="ticks", title="Two-process 1 kHz loop (dashed 0.5 ms, dotted 1 ms)")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return str(path)
 
 
-def run(args) -> dict:
-    from pbd_grasp.graph.client import GraphClient
+def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tuple[dict, dict[str, np.ndarray]]:
+    """Lockstep, real time and the ping-pong under one scheduling and load; their statistics."""
     from pbd_grasp.graph.loop_peer import LockstepPeer
+
+    name = f"{'rt' if rt_priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
+    load = competing_load(3 * args.seconds + FLOOR_S + 60.0) if loaded else []
+    out: dict = {}
+    latencies: dict[str, np.ndarray] = {}
+    try:
+        out["machine_floor"] = machine_floor(min(args.seconds, FLOOR_S))
+        peer = LockstepPeer(client, args.spin_s)
+        controller = launcher.start("hybrid_controller", {"spin_s": args.spin_s, "rt_priority": rt_priority},
+                                    name=f"hybrid_controller_{name}")
+        peer.wait_for_controller()
+        for mode in ("lockstep", "realtime"):
+            peer.start_episode(f"{name}_{mode}", np.zeros(4))
+            out[mode], latencies[f"{name} {mode}"] = _loop(peer, sim, args.seconds, mode == "realtime",
+                                                          not args.no_clock)
+        _stop(launcher, controller)
+        pong = launcher.run(f"pong_{name}", [sys.executable, "-m", "pbd_grasp.graph.bench_pong", str(args.spin_s),
+                                            str(rt_priority)])
+        client.spin_until(lambda: peer.state_out.tac_pub.get_subscription_count() == 1
+                          and client.node.count_publishers("/hand/effort_command") == 1, 30.0, "the pong process")
+        client.spin_for(0.5)
+        peer.command = None
+        out["pingpong"], latencies[f"{name} pingpong"] = _loop(peer, None, args.seconds, False, not args.no_clock)
+        _stop(launcher, pong)
+        peer.close()
+    finally:
+        for process in load:
+            process.kill()
+            process.wait()
+    out["lockstep_over_pingpong"] = round(out["lockstep"]["rate_hz"] / out["pingpong"]["rate_hz"], 3)
+    floor = out["machine_floor"]["late_fraction"]
+    out["realtime_late_over_floor"] = round(out["realtime"]["late_fraction"] / floor, 2) if floor else None
+    return out, latencies
+
+
+def _stop(launcher, process) -> None:
+    launcher.stop(process)
+    launcher.processes.remove(process)
+
+
+def _goals(result: dict) -> dict:
+    """Which goals each configuration met."""
+    met = {}
+    for name, c in result["runs"].items():
+        quiet = name.endswith("quiet")
+        rt = c["realtime"]
+        checks = {"lockstep_over_pingpong": c["lockstep_over_pingpong"] >= GOALS[
+                      f"lockstep_over_pingpong_{'quiet' if quiet else 'loaded'}"],
+                  "realtime_rate": rt["rate_hz"] >= 0.995 * GOALS["realtime_rate_hz"],
+                  "realtime_misses": rt["miss_fraction"] <= GOALS[
+                      f"realtime_miss_fraction_{'quiet' if quiet else 'loaded'}"]}
+        if quiet and c["realtime_late_over_floor"] is not None:
+            checks["realtime_late_vs_floor"] = c["realtime_late_over_floor"] <= GOALS["realtime_late_over_floor_quiet"]
+        met[name] = checks
+    return met
+
+
+def run(args) -> dict:
+    from pbd_grasp import realtime
+    from pbd_grasp.graph.client import GraphClient
     from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
     from pbd_grasp.sim import HandSimulator
 
     sim = HandSimulator([ObjectPlacement(args.object, TablePose(0.0, 0.0))])
-    approach, preshape = Approach(math.pi / 2, 0.0, 0.0), np.zeros(4)
-    if sim.place_hand(approach, preshape) != PLACED:
+    approach = Approach(math.pi / 2, 0.0, 0.0)
+    if sim.place_hand(approach, np.zeros(4)) != PLACED:
         raise RuntimeError(f"cannot place the hand at {approach} on {args.object}: {sim.placement_message}")
     domain, env = private_domain(args.domain_id)
+    priorities = {"off": (0,), "on": (RT_PRIORITY,), "both": (0, RT_PRIORITY)}[args.rt]
+    loads = {"quiet": (False,), "loaded": (True,), "both": (False, True)}[args.loads]
     result: dict = {"goals": GOALS, "object": args.object, "seconds": args.seconds, "spin_s": args.spin_s,
-                    "machine_floor": machine_floor(min(args.seconds, FLOOR_S))}
+                    "clock_per_tick": not args.no_clock, "cpu_count": os.cpu_count(), "runs": {}}
     latencies: dict[str, np.ndarray] = {}
     with Launcher(tempfile.mkdtemp(prefix="bench_loop_"), env=env) as launcher, \
             GraphClient("bench_loop", domain_id=domain, watch=ProcessWatch(launcher)) as client:
         client.refuse_other_cell(("hybrid_controller", "hand_sim"))
-        launcher.start("hybrid_controller", {"spin_s": args.spin_s})
-        peer = LockstepPeer(client, args.spin_s)
-        peer.wait_for_controller()
-        peer.start_episode("bench", preshape)
-        tick0 = 0
-        for mode in ("lockstep", "realtime"):
-            if args.mode in (mode, "both"):
-                stats, latencies[mode] = _loop(peer, sim, args.seconds, mode == "realtime", tick0)
-                tick0 += stats["ticks"]
-                result[mode] = stats
-                client.watch.check()
-    if "lockstep" in result:
-        result["lockstep_steps_per_s"] = result["lockstep"]["rate_hz"]
-        result["lockstep_goal_met"] = result["lockstep_steps_per_s"] >= GOALS["lockstep_steps_per_s"]
-    if "realtime" in result:
-        rt = result["realtime"]
-        result["realtime_goal_met"] = (rt["rate_hz"] >= 0.995 * GOALS["realtime_rate_hz"]
-                                       and rt["late_fraction"] < GOALS["realtime_late_fraction"])
+        for priority in priorities:
+            if priority:
+                problems = realtime.enable(priority, True)  # this process: hand_sim's side of the loop
+                if problems:
+                    result["rt_refused"] = problems
+                    continue
+            for loaded in loads:
+                name = f"{'rt' if priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
+                result["runs"][name], lat = _config(client, launcher, args, sim, priority, loaded)
+                latencies.update(lat)
+            realtime.set_normal()
+    result["goals_met"] = _goals(result)
     if args.png and latencies:
-        result["latency_png"] = _save_png(latencies, result, Path(args.png))
-    result["cpu_count"] = os.cpu_count()
+        result["latency_png"] = _save_png(latencies, Path(args.png))
     result["load_avg_1min"] = round(os.getloadavg()[0], 2)
     return result

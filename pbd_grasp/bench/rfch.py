@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose

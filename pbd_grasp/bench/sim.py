@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose

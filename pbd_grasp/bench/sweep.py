@@ -1,10 +1,14 @@
-"""Grasp-sweep speed: one 5-s dynamic grasp on one core, the 1,377 dynamic sweep, the 8,262 kinematic precision sweep.
+"""Grasp-sweep speed, with and without early stop: one dynamic grasp on one core, the 1,377 dynamic
+sweep, the 8,262 kinematic precision sweep; and whether early stop decides as the 5-s episode does.
 
-Goals: <= 0.15 s wall per 5-s dynamic grasp on one core (the paper needed 120 s), the full
-1,377-approach dynamic sweep <= 90 s and the 8,262-attempt kinematic precision sweep <= 60 s on this
-2-core machine. Sweeps write a fresh temporary database (nothing is skipped). The machine is shared:
-each timed grasp also reports its CPU time (the thread's, so time lost to other tenants is not
-counted) and the 1-min load average is printed with the numbers.
+Goals: without early stop <= 0.15 s wall per 5-s dynamic grasp on one core (the paper needed 120 s),
+the 1,377-approach dynamic sweep <= 90 s and the 8,262-attempt kinematic precision sweep <= 60 s on this
+2-core machine; with early stop (pbd_grasp.early_stop) a median dynamic grasp <= 0.05 s and the
+dynamic sweep <= 25 s, deciding as the 5-s episode does: the same outcome in >= 99 % of the approaches
+that ran, and the quality within 2 % where both are force closure (the rice-box fingertip sweep and
+one wrap sweep; every disagreement is listed). Sweeps write fresh temporary databases (nothing is
+skipped). The machine is shared: each timed grasp also reports its CPU time and the 1-min load
+average is printed with the numbers.
 """
 from __future__ import annotations
 
@@ -14,13 +18,24 @@ import tempfile
 import time
 from pathlib import Path
 
-from pbd_grasp import approaches, sweep
-from pbd_grasp.cli import _args
+from pbd_grasp import approaches, experience, sweep
+from pbd_grasp import argtypes as _args
 from pbd_grasp.parameters import load_node_params
-from pbd_grasp.vocabulary import BARRETT_GRASPS, DYNAMIC, FAILED, FORCE_CLOSURE, KINEMATIC, OBJECTS, POWER, PRECISION
+from pbd_grasp.vocabulary import (
+    BARRETT_GRASPS,
+    DISCARDS,
+    DYNAMIC,
+    FAILED,
+    FORCE_CLOSURE,
+    KINEMATIC,
+    OBJECTS,
+    POWER,
+    PRECISION,
+)
 
-GOALS = {"dynamic_grasp_wall_s": 0.15, "dynamic_sweep_wall_s": 90.0,
-         "kinematic_precision_sweep_wall_s": 60.0}
+GOALS = {"dynamic_grasp_wall_s": 0.15, "dynamic_sweep_wall_s": 90.0, "kinematic_precision_sweep_wall_s": 60.0,
+         "early_stop_dynamic_grasp_wall_s": 0.05, "early_stop_dynamic_sweep_wall_s": 25.0,
+         "early_stop_outcome_agreement": 0.99, "early_stop_quality_tolerance": 0.02}
 
 
 def add_arguments(parser) -> None:
@@ -28,67 +43,125 @@ def add_arguments(parser) -> None:
     parser.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
     parser.add_argument("--dynamic-grasp", default="two_finger_thumb", choices=BARRETT_GRASPS,
                         help="grasp of the dynamic sweep (the paper's rice-box fingertip grasp)")
+    parser.add_argument("--agreement-grasp", default="wrap", choices=BARRETT_GRASPS + ("none",),
+                        help="a second dynamic sweep compared with and without early stop ('none': skip)")
     parser.add_argument("--precision-grasp", default="two_finger_thumb", choices=BARRETT_GRASPS)
     parser.add_argument("--workers", type=_args.workers, default=2)
     parser.add_argument("--single", type=_args.count(1, 10_000), default=10, help="dynamic grasps timed on one core")
-    parser.add_argument("--grid", type=_args.count(1, 1000), nargs=3, default=None, metavar=("N_THETA", "N_PHI",
-                        "N_PSI"),
+    parser.add_argument("--grid", type=_args.count(1, 1000), nargs=3, default=None,
+                        metavar=("N_THETA", "N_PHI", "N_PSI"),
                         help="sweep grid (default config/experience.yaml: 9 17 9)")
     parser.add_argument("--skip-sweeps", action="store_true", help="only the one-core timing")
 
 
-def _jobs(args, settings, grasp: str, mode: str) -> list[sweep.GraspJob]:
+def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
     n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
     grid = approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
                                      standoff_m=float(settings["standoff_m"]))
-    return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings)
+    return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings, early_stop=early_stop)
 
 
-def _timed_sweep(jobs, workers: int, progress: bool) -> dict:
-    with tempfile.TemporaryDirectory() as tmp:
-        report = sweep.run_sweep(jobs, Path(tmp) / "bench.sqlite", workers=workers,
-                                 progress=progress, desc="bench")
+def _timed_sweep(jobs, workers: int, progress: bool, db: Path) -> dict:
+    report = sweep.run_sweep(jobs, db, workers=workers, progress=progress, desc="bench")
     attempts = sum(report.counts.values())
     return {"jobs": report.jobs, "attempts": attempts, "wall_time_s": round(report.wall_time_s, 2),
-            "attempts_per_s": round(attempts / report.wall_time_s, 1), "counts": report.counts}
+            "attempts_per_s": round(attempts / report.wall_time_s, 1), "counts": report.counts,
+            "load_avg_1min_end": round(os.getloadavg()[0], 2)}
 
 
-def run(args) -> dict:
-    settings = load_node_params("experience")
-    progress = not args.json
-    dynamic = _jobs(args, settings, args.dynamic_grasp, DYNAMIC)
-    # One core: the approaches that reach the hand controller (not discarded), timed in-process.
-    timed, walls, cpus = [], [], []
+def _rows(db: Path, jobs) -> list:
+    conn = experience.connect(db)
+    try:
+        by_key = experience.rows_of_jobs(conn, [j.key for j in jobs])
+    finally:
+        conn.close()
+    return [by_key[j.key][0] for j in jobs]
+
+
+def agreement(full: list, early: list) -> dict:
+    """How the early-stopped episodes (rows, one per approach) decide against the 5-s ones (same order)."""
+    ran = disagree = fc_both = within = 0
+    quality_diff, sim_s, listed = [], [], []
+    for a, b in zip(full, early):
+        if a["outcome"] in DISCARDS:
+            continue
+        ran += 1
+        sim_s.append(b["sim_time_s"])
+        approach = [round(a[k], 4) for k in ("theta_rad", "phi_rad", "psi_rad")]
+        if a["outcome"] != b["outcome"]:
+            disagree += 1
+            listed.append({"approach": approach, "5s": a["outcome"], "early": b["outcome"], "message": b["message"]})
+        elif a["outcome"] == FORCE_CLOSURE:
+            fc_both += 1
+            rel = abs(b["quality"] - a["quality"]) / a["quality"] if a["quality"] else 0.0
+            quality_diff.append(rel)
+            if rel <= GOALS["early_stop_quality_tolerance"]:
+                within += 1
+            else:
+                listed.append({"approach": approach, "5s_quality": round(a["quality"], 5),
+                               "early_quality": round(b["quality"], 5), "message": b["message"]})
+    quality_diff.sort()
+    return {"ran": ran, "outcome_agreement": round((ran - disagree) / ran, 4) if ran else None,
+            "force_closure_both": fc_both, "quality_within_2pct": within,
+            "quality_within_2pct_share": round(within / fc_both, 4) if fc_both else None,
+            "quality_rel_diff_p50": round(quality_diff[len(quality_diff) // 2], 4) if quality_diff else None,
+            "quality_rel_diff_p95": round(quality_diff[int(0.95 * len(quality_diff))], 4) if quality_diff else None,
+            "early_sim_time_s_median": round(statistics.median(sim_s), 3) if sim_s else None,
+            "disagreements": listed}
+
+
+def _single(jobs, n: int) -> dict:
+    """Wall and CPU time of n dynamic grasps that reach the controller (not discarded), in this process."""
+    walls, cpus, sim_s = [], [], []
     load_start = os.getloadavg()[0]
-    sweep.run_job(dynamic[len(dynamic) // 2])  # warm-up: model compile, imports
-    for job in dynamic[len(dynamic) // 3:]:
+    sweep.run_job(jobs[len(jobs) // 2])  # warm-up: model compile, imports
+    for job in jobs[len(jobs) // 3:]:
         start, cpu = time.perf_counter(), time.thread_time()
         rows = sweep.run_job(job)
         if rows[0]["outcome"] in (FORCE_CLOSURE, FAILED):
             walls.append(time.perf_counter() - start)
             cpus.append(time.thread_time() - cpu)
-            timed.append(rows[0]["sim_time_s"])
-        if len(walls) >= args.single:
+            sim_s.append(rows[0]["sim_time_s"])
+        if len(walls) >= n:
             break
-    result = {"object": args.object, "variant": args.variant, "workers": args.workers,
-              "goals": GOALS,
-              "dynamic_grasp": {"grasp": args.dynamic_grasp, "n": len(walls),
-                                "wall_time_s_median": round(statistics.median(walls), 4) if walls else None,
-                                "wall_time_s_max": round(max(walls), 4) if walls else None,
-                                "cpu_time_s_median": round(statistics.median(cpus), 4) if cpus else None,
-                                "load_avg_1min": [round(load_start, 2), round(os.getloadavg()[0], 2)],
-                                "sim_time_s": round(statistics.mean(timed), 3) if timed else None}}
+    return {"n": len(walls), "wall_time_s_median": round(statistics.median(walls), 4) if walls else None,
+            "wall_time_s_max": round(max(walls), 4) if walls else None,
+            "cpu_time_s_median": round(statistics.median(cpus), 4) if cpus else None,
+            "sim_time_s_mean": round(statistics.mean(sim_s), 3) if sim_s else None,
+            "load_avg_1min": [round(load_start, 2), round(os.getloadavg()[0], 2)]}
+
+
+def _compared_sweeps(args, settings, grasp: str, progress: bool, folder: Path) -> dict:
+    """The dynamic sweep of `grasp` with and without early stop, and their agreement."""
+    full, early = (_jobs(args, settings, grasp, DYNAMIC, stop) for stop in (False, True))
+    out = {"grasp": grasp, "load_avg_1min_start": round(os.getloadavg()[0], 2)}
+    out["five_s"] = _timed_sweep(full, args.workers, progress, folder / f"{grasp}_5s.sqlite")
+    out["early_stop"] = _timed_sweep(early, args.workers, progress, folder / f"{grasp}_early.sqlite")
+    out["agreement"] = agreement(_rows(folder / f"{grasp}_5s.sqlite", full),
+                                 _rows(folder / f"{grasp}_early.sqlite", early))
+    return out
+
+
+def run(args) -> dict:
+    settings = load_node_params("experience")
+    progress = not args.json
+    result = {"object": args.object, "variant": args.variant, "workers": args.workers, "goals": GOALS,
+              "dynamic_grasp": {"grasp": args.dynamic_grasp,
+                                "five_s": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC), args.single),
+                                "early_stop": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC, True),
+                                                      args.single)}}
     if not args.skip_sweeps:
-        result["dynamic_sweep"] = dict(grasp=args.dynamic_grasp,
-                                       load_avg_1min_start=round(os.getloadavg()[0], 2),
-                                       **_timed_sweep(dynamic, args.workers, progress))
-        strategy = sweep.barrett_scheme(args.precision_grasp).strategy
-        precision = _jobs(args, settings, args.precision_grasp, KINEMATIC)
-        result["kinematic_precision_sweep"] = dict(
-            grasp=args.precision_grasp, strategy=strategy,
-            load_avg_1min_start=round(os.getloadavg()[0], 2),
-            **_timed_sweep(precision, args.workers, progress))
-        if strategy != PRECISION:
-            result["kinematic_precision_sweep"]["note"] = f"{args.precision_grasp} is a {POWER} grasp"
+        with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+            result["dynamic_sweep"] = _compared_sweeps(args, settings, args.dynamic_grasp, progress, Path(tmp))
+            if args.agreement_grasp != "none":
+                result["agreement_sweep"] = _compared_sweeps(args, settings, args.agreement_grasp, progress,
+                                                             Path(tmp))
+            strategy = sweep.barrett_scheme(args.precision_grasp).strategy
+            precision = _jobs(args, settings, args.precision_grasp, KINEMATIC)
+            result["kinematic_precision_sweep"] = dict(
+                grasp=args.precision_grasp, strategy=strategy, load_avg_1min_start=round(os.getloadavg()[0], 2),
+                **_timed_sweep(precision, args.workers, progress, Path(tmp) / "precision.sqlite"))
+            if strategy != PRECISION:
+                result["kinematic_precision_sweep"]["note"] = f"{args.precision_grasp} is a {POWER} grasp"
     result["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
     return result

@@ -6,7 +6,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
 

@@ -16,8 +16,8 @@ import os
 import sys
 from dataclasses import replace
 
+from pbd_grasp import argtypes as _args
 from pbd_grasp import limits
-from pbd_grasp.cli import _args
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
 
 

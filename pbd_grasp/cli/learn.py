@@ -10,7 +10,7 @@ import json
 import sys
 
 from pbd_grasp import approaches, experience, sweep
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import (
     BARRETT_GRASPS,
@@ -45,6 +45,9 @@ def register(subparsers) -> None:
     p.add_argument("--db", type=_args.sqlite_db, help="SQLite file (default: experience.default_db_path())")
     p.add_argument("--seed", type=_args.seed, help="sweep seed (default from config/experience.yaml)")
     p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
+    p.add_argument("--early-stop", action="store_true",
+                   help="dynamic mode: end each episode once its outcome is decided (pbd_grasp.early_stop) "
+                        "instead of after the paper's 5 s")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
     p.set_defaults(func=run)
@@ -87,7 +90,7 @@ def run(args) -> int:
     db = args.db or experience.default_db_path()
     todo = make_approaches(args, settings)
     jobs = sweep.learn_jobs(args.object, args.grasp, args.mode, args.variant, todo, settings,
-                            args.mapping)
+                            args.mapping, early_stop=args.early_stop)
     report = sweep.run_sweep(jobs, db, workers=args.workers, progress=not args.no_progress,
                              desc=f"learn {args.object}/{args.grasp}/{args.mode}")
     if args.json:

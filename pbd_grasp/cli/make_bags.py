@@ -4,7 +4,7 @@ from __future__ import annotations
 import shutil
 import sys
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.graph.processes import ros_arguments
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.grasp_recognition import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import time
 
-from pbd_grasp.cli import _args
+from pbd_grasp import argtypes as _args
 from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.resources import share_path
 

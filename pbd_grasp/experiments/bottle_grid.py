@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
+from pbd_grasp import argtypes as _args
 from pbd_grasp import sweep
-from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.vocabulary import DYNAMIC, FORCE_CLOSURE, MODES, TablePose
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pbd_grasp import argtypes as _args
 from pbd_grasp import experience, sweep
-from pbd_grasp.cli import _args
 from pbd_grasp.experiments import common
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, KINEMATIC, MODES, OBJECTS
 

@@ -40,8 +40,15 @@ class LockstepPeer:
         self.status = client.collect(ControllerStatus, "/controller/status", EVENTS)
         self.state_out = StatePublisher(node)
         self.plan_pub = node.create_publisher(GraspPlan, "/hand/episode", LATCHED)
-        cmd_sub = node.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
-        self.lane = FastLane([cmd_sub], client.executor, spin_s=spin_s)
+        self._cmd_sub = node.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
+        self.lane = FastLane([self._cmd_sub], client.executor, spin_s=spin_s)
+
+    def close(self) -> None:
+        """Remove the peer's publishers and subscription from the client's node."""
+        node = self.client.node
+        for pub in (self.state_out.js_pub, self.state_out.tac_pub, self.state_out.clock_pub, self.plan_pub):
+            node.destroy_publisher(pub)
+        node.destroy_subscription(self._cmd_sub)
 
     def _on_command(self, msg) -> None:
         self.command, self.command_time = msg, time.perf_counter()

@@ -100,9 +100,11 @@ class Launcher:
         extra_args: Iterable[str] = (),
     ) -> NodeProcess:
         """Start executable `node`; `name` (default: node) labels its log and errors."""
-        label = name or node
+        return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
+
+    def run(self, label: str, command: list[str]) -> NodeProcess:
+        """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log)."""
         log_path = self.log_dir / f"{label}.log"
-        command = [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)]
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
         env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_path("fastdds.xml")))  # 50 ms heartbeats

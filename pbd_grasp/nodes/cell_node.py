@@ -18,6 +18,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from pbd_grasp import realtime
+
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
 ACK_WAIT_S = 1.0
@@ -77,6 +79,19 @@ class CellNode(Node):
     def destroy_node(self) -> None:
         print(PUBLISHED_PREFIX + json.dumps(self.published_counts(), sort_keys=True), flush=True)
         super().destroy_node()
+
+
+def enable_realtime(node: Node, priority: int, lock: bool) -> None:
+    """Real-time scheduling for a 1 kHz node (pbd_grasp.realtime), once its middleware threads exist;
+    says once what it got, or why it runs without."""
+    if priority == 0:
+        return
+    problems = realtime.enable(priority, lock)
+    if problems:
+        node.get_logger().warning("running without real-time scheduling: " + "; ".join(problems))
+    else:
+        node.get_logger().info(f"real-time: SCHED_FIFO {priority} (middleware threads {priority + 1})"
+                               + (", memory locked" if lock else ""))
 
 
 def parse_published(log_text: str) -> dict[str, int]:

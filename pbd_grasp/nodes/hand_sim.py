@@ -25,7 +25,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from pbd_grasp import limits, lockstep
 from pbd_grasp.execution import approach_object
 from pbd_grasp.lockstep import Pacer, PacerSettings
-from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
+from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
 from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
 from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
@@ -344,6 +344,7 @@ class HandSimNode(CellNode):
 def _fast_lane_spin(node: HandSimNode, executor):
     """Idle: services and camera through the executor; during an episode the commands through the
     fast lane, then the protocol's time-driven part."""
+    enable_realtime(node, node.p["rt_priority"], node.p["lock_memory"])
     lane = FastLane([node.cmd_sub], executor, spin_s=node.p["spin_s"])
 
     def spin() -> None:

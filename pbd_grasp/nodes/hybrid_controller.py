@@ -22,7 +22,7 @@ from pbd_grasp import lockstep
 from pbd_grasp.control import ControllerParams, HybridController
 from pbd_grasp.execution import EpisodeLog, controller_setup
 from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
-from pbd_grasp.nodes.cell_node import CellNode, run_node
+from pbd_grasp.nodes.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.parameters.hybrid_controller import SCHEMA
 from pbd_grasp.ros.lockstep_io import FastLane, doubles
 from pbd_grasp.ros.messages import plan_from_msg
@@ -253,6 +253,7 @@ def _fast_lane_spin(node: HybridControllerNode, executor):
     """During an episode the 1 kHz states through the fast lane; idle: plans, results, timers (a
     state before the plan is still answered). SingleThreaded: the EventsExecutor of rclpy 7.1.6 left
     ticks unanswered for seconds here."""
+    enable_realtime(node, node.p["rt_priority"], node.p["lock_memory"])
     lane = FastLane(node.state_subs, executor, spin_s=node.p["spin_s"])
 
     def spin() -> None:

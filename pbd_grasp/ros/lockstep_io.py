@@ -16,8 +16,9 @@ blocks: a reply that comes back within spin_s is taken without a wake-up. Measur
 bench loop`: lockstep ~1,600 -> ~2,600 steps/s at spin_s = 0.5 ms. Polling longer on two cores
 starves Fast DDS's receive threads (1 ms or more in both processes: fewer steps, not more).
 
-`StatePublisher` fills and publishes the per-tick /clock, /hand/joint_states and /hand/tactile from
-preallocated messages (stamp = tick x 1 ms of simulated time) and re-sends the last tick unchanged.
+`StatePublisher` fills and publishes the per-tick /hand/joint_states and /hand/tactile (and /clock
+every `clock_every` ticks) from preallocated messages (stamp = tick x 1 ms of simulated time) and
+re-sends the last tick's state pair unchanged.
 """
 from __future__ import annotations
 
@@ -162,6 +163,7 @@ class StatePublisher:
         self._clock.clock = self._js.header.stamp
         self.tick = -1  # last published tick
         self.published_wall_s = 0.0  # perf_counter of the last (re-)send [s]
+        self.clock_every = 1  # /clock with every this many ticks' state (0 = none)
 
     def publish(self, tick: int, positions_rad, tactile_n) -> None:
         """Publish tick's state: positions (len(joint_names),) [rad] and pad forces (len(pad_names),)
@@ -172,15 +174,15 @@ class StatePublisher:
         self._tac.normal_force = doubles(tactile_n)
         self.tick = tick
         self.republish()
+        if self.clock_every and tick % self.clock_every == 0:
+            self.clock_pub.publish(self._clock)
 
     def republish(self) -> None:
-        """Send the last tick's three messages again (the controller answers a repeat again).
-
-        The controller's pair first (it steps on the second), /clock after it."""
+        """Send the last tick's state pair again (the controller answers a repeat again); the
+        controller's pair first (it steps on the second), /clock (`publish`) after it."""
         self.js_pub.publish(self._js)
         self.tac_pub.publish(self._tac)
         self.published_wall_s = time.perf_counter()
-        self.clock_pub.publish(self._clock)
 
 
 def doubles(values) -> array.array:

@@ -305,6 +305,35 @@ class HandSimulator:
         self.data.mocap_pos[0] -= distance_m * self._palm_rot[:, 2]
         mujoco.mj_forward(self.model, self.data)
 
+    def target_speed(self) -> tuple[float, float]:
+        """Linear [m/s] and angular [rad/s] speed of the grasp target (its free joint's velocity)."""
+        dof = self.model.body_dofadr[self._target_body]
+        v = self._qvel[dof:dof + 6]
+        return float(np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])), float(np.sqrt(v[3] * v[3] + v[4] * v[4]
+                                                                                     + v[5] * v[5]))
+
+    def friction_usage(self) -> float:
+        """The largest |tangential| / (mu x normal) force of the target's contacts (with the hand and
+        the table) [-]: 1 = about to slide; 0 when it has no contact."""
+        m, d = self.model, self.data
+        ncon = d.ncon
+        if not ncon:
+            return 0.0
+        con = d.contact
+        g1, g2 = con.geom1[:ncon], con.geom2[:ncon]
+        out = np.zeros(6)
+        usage = 0.0
+        for i in np.flatnonzero(self._target_geom[g1] | self._target_geom[g2]):
+            mujoco.mj_contactForce(m, d, int(i), out)
+            if out[0] > 1e-9:
+                usage = max(usage, float(np.hypot(out[1], out[2]) / (con.friction[i, 0] * out[0])))
+        return usage
+
+    @property
+    def proximal_limit_rad(self) -> float:
+        """Upper limit of the fingers' proximal joints [rad]."""
+        return float(self._prox_limit)
+
     def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Palm position (3,) [m] and quaternion (4,) (w, x, y, z) in the world."""
         return self.data.mocap_pos[0].copy(), self.data.mocap_quat[0].copy()

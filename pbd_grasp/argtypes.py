@@ -1,5 +1,6 @@
-"""Argument types of the `pbd-grasp` verbs: each checks its value when the command line is parsed, so
-a wrong one ends in argparse's one-line error (exit code 2) before anything starts.
+"""Argument types of the `pbd-grasp` verbs, benchmarks and experiments: each checks its value when the
+command line is parsed, so a wrong one ends in argparse's one-line error (exit code 2) before anything
+starts.
 
 `count(0, 100)`, `number(0.0, 10.0, open_low=True)` give argparse `type=` callables; `out_dir`,
 `out_file`, `in_file`, `in_dir` check paths; `sqlite_db` checks a grasp-experience database path.

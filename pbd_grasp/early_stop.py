@@ -1,0 +1,99 @@
+"""Ending a dynamic grasp episode once its outcome is decided (an option; the paper's fixed 5-s episode
+stays the default and is what every reproduction of the paper's figures runs).
+
+The rules, judged every `every_ticks` ticks from the controller, the hand's sensors and the target's
+speed (the simulator knows it):
+- at rest (decision 'settled' when the closure force is within `band` of its set-point, else 'at
+  rest'): after the first contact and the end of the force ramp, every actuated joint moves slower
+  than `speed_rad_s` and the target slower than `object_speed_m_s` / `object_turn_rad_s`, for `hold_s`
+  without a break: nothing moves, so the contacts, hence outcome and quality, stay as they are;
+- hopeless: after the first contact every pad reads less than `contact_n` for `lost_s` (the object
+  slipped out), or, before any contact, every finger's proximal joint is within `limit_margin_rad` of
+  its limit (the fingers closed on nothing).
+The simulator then evaluates the grasp at that moment, as it would at the end.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pbd_grasp.vocabulary import FAILED, HOLDING, SETTLED
+
+DECIDED_SETTLED = SETTLED
+DECIDED_AT_REST = "at rest"
+DECIDED_HOPELESS = "hopeless"
+_AFTER_RAMP = (HOLDING, SETTLED, FAILED)
+
+
+@dataclass(frozen=True)
+class EarlyStop:
+    """The rules' thresholds (module docstring). band [fraction of the set-point] (0.1: the
+    controller's own settle tolerance; its P force loop holds ~5 % below the set-point); speed_rad_s
+    [rad/s]; object_speed_m_s [m/s]; object_turn_rad_s [rad/s]; hold_s, lost_s [s]; contact_n [N];
+    limit_margin_rad [rad]; every_ticks: the rules are judged every this many ticks (a judgement
+    costs a few microseconds; 10 ms is fine enough)."""
+
+    band: float = 0.1
+    speed_rad_s: float = 0.01
+    object_speed_m_s: float = 0.001
+    object_turn_rad_s: float = 0.01
+    hold_s: float = 0.2
+    contact_n: float = 0.05
+    lost_s: float = 0.3
+    limit_margin_rad: float = 0.01
+    every_ticks: int = 10
+
+    def judge(self) -> EarlyStopJudge:
+        """A fresh judge for one episode."""
+        return EarlyStopJudge(self)
+
+
+class EarlyStopJudge:
+    """Applies EarlyStop to one episode (`update`); `decision` and `decided_at_s` once decided."""
+
+    def __init__(self, rules: EarlyStop) -> None:
+        self.rules = rules
+        self._rest_since: float | None = None
+        self._lost_since: float | None = None
+        self.decision = ""
+        self.decided_at_s: float | None = None
+
+    def update(self, time_s: float, controller, state, sim) -> str:
+        """'' while undecided, else the decision (kept from then on).
+
+        controller: the HybridController after this tick's update; state: the HandState it was
+        given; sim: the HandSimulator (the target's speed, the joints' limit).
+        """
+        if self.decision:
+            return self.decision
+        r = self.rules
+        if controller.contact_time_s is None:
+            q = state.q_rad.tolist()
+            if min(q[1], q[2], q[3]) >= sim.proximal_limit_rad - r.limit_margin_rad:
+                return self._decide(DECIDED_HOPELESS, time_s)
+            return ""
+        if max(state.tactile_n.tolist()) < r.contact_n:
+            self._lost_since = time_s if self._lost_since is None else self._lost_since
+            if time_s - self._lost_since >= r.lost_s:
+                return self._decide(DECIDED_HOPELESS, time_s)
+        else:
+            self._lost_since = None
+        if controller.phase in _AFTER_RAMP and self._at_rest(state, sim):
+            self._rest_since = time_s if self._rest_since is None else self._rest_since
+            if time_s - self._rest_since >= r.hold_s:
+                target = controller.force_setpoint_n
+                on_target = abs(controller.grasp_force_n - target) <= r.band * target
+                return self._decide(DECIDED_SETTLED if on_target else DECIDED_AT_REST, time_s)
+        else:
+            self._rest_since = None
+        return ""
+
+    def _at_rest(self, state, sim) -> bool:
+        r = self.rules
+        if max(abs(v) for v in state.qd_rad_s.tolist()) >= r.speed_rad_s:
+            return False
+        linear, angular = sim.target_speed()
+        return linear < r.object_speed_m_s and angular < r.object_turn_rad_s
+
+    def _decide(self, decision: str, time_s: float) -> str:
+        self.decision, self.decided_at_s = decision, time_s
+        return decision
