@@ -3,7 +3,8 @@ command line is parsed, so a wrong one ends in argparse's one-line error (exit c
 starts.
 
 `count(0, 100)`, `number(0.0, 10.0, open_low=True)` give argparse `type=` callables; `out_dir`,
-`out_file`, `in_file`, `in_dir` check paths; `sqlite_db` checks a grasp-experience database path.
+`out_file`, `in_file`, `in_dir` check paths; `sqlite_db` checks a grasp-experience database path;
+`scheduler` a Dask scheduler address.
 Light: only the standard library and pbd_grasp.limits (the help of every verb stays fast).
 """
 from __future__ import annotations
@@ -131,3 +132,39 @@ def sqlite_db(text: str) -> Path:
             raise argparse.ArgumentTypeError(f"{path} is not writable (the database and its folder must be)")
         return path
     return out_file(text)
+
+
+LOCAL_SCHEDULER = "local:"
+MAX_LOCAL_WORKERS = 256
+
+
+def scheduler(text: str) -> str:
+    """A Dask scheduler to run sweeps on: 'tcp://HOST:PORT' (a running `dask scheduler`) or 'local:N'
+    (a LocalCluster of N worker processes on this machine, 1 <= N <= 256); returned as given."""
+    from urllib.parse import urlsplit
+
+    if text.startswith(LOCAL_SCHEDULER):
+        try:
+            count(1, MAX_LOCAL_WORKERS)(text[len(LOCAL_SCHEDULER):])
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"local:N, N worker processes: {exc}") from None
+        return text
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not a scheduler address {text!r}: {exc}") from None
+    if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise argparse.ArgumentTypeError(f"not tcp://HOST:PORT or local:N: {text!r}")
+    return text
+
+
+def add_executor_arguments(parser, workers_default: int = 2) -> None:
+    """--workers N (local worker processes) or --scheduler (a Dask cluster): where a sweep's jobs run."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=workers, default=workers_default,
+                       help=f"local worker processes (0 = in this process; default {workers_default})")
+    where.add_argument("--scheduler", type=scheduler, metavar="tcp://HOST:PORT|local:N",
+                       help="run the jobs on a Dask cluster: a running `dask scheduler` and its `dask worker`s "
+                            "(README: more than one machine), or local:N, a LocalCluster of N worker processes "
+                            "here; the client alone writes the database")

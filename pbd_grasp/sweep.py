@@ -5,23 +5,25 @@ A `GraspJob` is one approach of one (object, variant, Barrett grasp, mode), opti
 error; `run_job` executes it in the calling process (MuJoCo simulator, plus the hybrid controller in
 dynamic mode) and returns its database rows: one for power grasps and dynamic runs, one per retraction
 for kinematic precision grasps. `run_sweep` skips jobs already in the database (resume), submits the
-rest to an executor (default: worker processes, spawn start method; any object with a
-`concurrent.futures.Executor`-compatible `submit` works, e.g. `dask.distributed.Client.get_executor()`),
-and commits each job's rows in one transaction as it finishes, so an interrupted sweep keeps every
-finished job and a re-run completes it. Results depend only on the jobs (each job fixes its own seed),
-not on the executor, the worker count or the order of completion.
+rest to an executor (default: worker processes, spawn start method; a Dask cluster with `scheduler=`,
+pbd_grasp.cluster; any object with a `concurrent.futures.Executor`-compatible `submit` works) and
+commits each job's rows in one transaction as it finishes (workers only return rows), so an
+interrupted sweep keeps every finished job and a re-run completes it. Results depend only on the jobs
+(each job fixes its own seed), not on the executor, the worker count or the order of completion.
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import hashlib
 import multiprocessing
 import signal
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
@@ -213,62 +215,100 @@ def make_executor(workers: int, start_method: str = "spawn") -> cf.Executor:
                                   mp_context=multiprocessing.get_context(start_method))
 
 
+def run_jobs(jobs: Sequence[GraspJob]) -> list[list[dict]]:
+    """Run several jobs one after the other in this process (one task of a sweep); the rows of each
+    job (`run_job`), in the order of `jobs`."""
+    return [run_job(job) for job in jobs]
+
+
 @dataclass
 class SweepReport:
     """What a sweep did: jobs asked for, already done (skipped), run now; outcome counts over all of
-    the sweep's jobs (this run and earlier ones); wall time of this run [s]."""
+    the sweep's jobs (this run and earlier ones); wall time of this run [s]; where the jobs ran."""
 
     jobs: int
     skipped: int
     ran: int
     counts: dict[str, int]
     wall_time_s: float
+    ran_on: str = ""
 
 
 def run_sweep(jobs: Sequence[GraspJob], db_path: str | Path, workers: int = 2,
               executor: cf.Executor | None = None, progress: bool = True, desc: str = "sweep",
-              max_in_flight: int | None = None) -> SweepReport:
+              max_in_flight: int | None = None, scheduler: str | None = None,
+              batch: int | None = None) -> SweepReport:
     """Run every job not yet in the database at `db_path`; commit each job's rows as it finishes.
 
-    executor: any object with a `concurrent.futures.Executor`-style `submit` (it is not shut down
-    here); default `make_executor(workers)`, shut down at the end. At most `max_in_flight` jobs
-    (default 4 per worker) are submitted ahead, so an interrupt (KeyboardInterrupt) cancels little work;
-    every row committed before it stays, and re-running the same sweep runs only the rest.
+    Where the jobs run: `executor`, any object with a `concurrent.futures.Executor`-style `submit`
+    (not shut down here; `workers` says how many tasks it runs at once); else a Dask cluster when
+    `scheduler` names one ('tcp://HOST:PORT' or 'local:N', pbd_grasp.cluster); else
+    `make_executor(workers)`, shut down at the end. A task runs `batch` jobs (`run_jobs`; default 1,
+    on Dask `cluster.batch_size`) and returns their rows; this process alone writes the database, one
+    transaction per job. At most `max_in_flight` tasks (default 4 per worker) are submitted ahead, so
+    an interrupt (KeyboardInterrupt, or an error such as `cluster.SchedulerLost`) cancels little work;
+    every job committed before it stays, and re-running the same sweep runs only the rest.
     """
     start = time.perf_counter()
     keys = list(dict.fromkeys(j.key for j in jobs))
     unique = list({j.key: j for j in jobs}.values())
-    conn = experience.connect(db_path)
     version = experience.code_version()
-    done = experience.done_job_keys(conn)
-    todo = [j for j in unique if j.key not in done]
-    window = max_in_flight or max(1, 4 * max(workers, 1))
-    pool = make_executor(workers) if executor is None else executor
+    with ExitStack() as stack:
+        conn = experience.connect(db_path)
+        stack.callback(conn.close)
+        done = experience.done_job_keys(conn)
+        todo = [j for j in unique if j.key not in done]
+        if scheduler and executor is None:
+            from pbd_grasp import cluster
+
+            dask = stack.enter_context(cluster.connect(scheduler))
+            submit, slots, where = dask.submit, dask.slots, dask.describe
+            batch = batch or cluster.batch_size(len(todo), slots())
+        else:
+            pool, label = executor, type(executor).__name__
+            if pool is None:
+                pool = make_executor(workers)
+                stack.callback(pool.shutdown, wait=True, cancel_futures=True)
+                label = f"{workers} local worker process(es)" if workers else "this process"
+            submit, slots, where = functools.partial(pool.submit, run_jobs), lambda: max(workers, 1), lambda: label
+        _submit_all(submit, todo, conn, version, batch or 1, lambda: max_in_flight or 4 * slots(), progress, desc)
+        counts = experience.outcome_counts(conn, job_keys=keys)
+        ran_on = where()
+    return SweepReport(len(keys), len(keys) - len(todo), len(todo), counts, time.perf_counter() - start, ran_on)
+
+
+def _submit_all(submit: Callable[[tuple], cf.Future], todo: list[GraspJob], conn, version: str, batch: int,
+                window: Callable[[], int], progress: bool, desc: str) -> None:
+    """Run `todo` in tasks of `batch` jobs (`submit(jobs)` -> a future of each job's rows), at most
+    `window()` tasks in flight; commit each job's rows (one transaction per job) as its task finishes.
+    On any exception (Ctrl-C, a lost scheduler) cancel what has not finished, commit every task that
+    did, and re-raise."""
     pending: set[cf.Future] = set()
 
     def commit(future: cf.Future) -> None:
-        rows = future.result()
-        for row in rows:
-            row["code_version"] = version
-        experience.insert_rows(conn, rows)
-        bar.update(1)
+        for rows in future.result():
+            for row in rows:
+                row["code_version"] = version
+            experience.insert_rows(conn, rows)
+            bar.update(1)
 
     bar = tqdm(total=len(todo), desc=desc, unit="job", disable=not progress, smoothing=0.05,
                dynamic_ncols=True)
     try:
-        queue = iter(todo)
+        tasks = (tuple(todo[i:i + batch]) for i in range(0, len(todo), batch))
         while True:
-            for job in queue:
-                pending.add(pool.submit(run_job, job))
-                if len(pending) >= window:
+            for task in tasks:
+                pending.add(submit(task))
+                if len(pending) >= window():
                     break
             if not pending:
                 break
-            finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             for future in finished:
+                pending.discard(future)  # committed, or its error is the one raised
                 commit(future)
     except BaseException:
-        # Interrupted: drop what has not started, keep everything that finishes.
+        # Interrupted: drop what has not finished, keep everything that has.
         for future in pending:
             future.cancel()
         for future in cf.as_completed(pending):
@@ -277,12 +317,6 @@ def run_sweep(jobs: Sequence[GraspJob], db_path: str | Path, workers: int = 2,
         raise
     finally:
         bar.close()
-        if executor is None:
-            pool.shutdown(wait=True, cancel_futures=True)
-        counts = experience.outcome_counts(conn, job_keys=keys)
-        conn.close()
-    return SweepReport(len(keys), len(keys) - len(todo), len(todo), counts,
-                       time.perf_counter() - start)
 
 
 def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tuple[float, ...]:

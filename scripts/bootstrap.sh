@@ -100,5 +100,7 @@ export MUJOCO_GL="\${MUJOCO_GL:-egl}"
 # Fast DDS: reliable writers heartbeat every 50 ms (config/fastdds.xml says why)
 export FASTRTPS_DEFAULT_PROFILES_FILE="\${FASTRTPS_DEFAULT_PROFILES_FILE:-$ROOT/config/fastdds.xml}"
 export ROS_LOG_DIR="\${ROS_LOG_DIR:-$ROOT/log/ros}"
+# Dask (sweeps on a cluster): the project's settings for client, scheduler and workers (config/dask/pbd_grasp.yaml)
+export DASK_CONFIG="\${DASK_CONFIG:-$ROOT/config/dask}"
 ENV
 log "ready (. ./env.sh)"

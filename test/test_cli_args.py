@@ -65,8 +65,13 @@ BAD = [
     ("learn --object rice_box --grasp wrap --db {ro}/exp.sqlite", "cannot write in"),
     ("learn --object rice_box --grasp wrap --count 0", "--count: must be within"),
     ("learn --object rice_box --grasp wrap --seed -1", "--seed: must be within"),
+    ("learn --object rice_box --grasp wrap --scheduler local:0", "--scheduler: local:N, N worker processes: must be"),
+    ("learn --object rice_box --grasp wrap --scheduler host:8786", "--scheduler: not tcp://HOST:PORT or local:N"),
+    ("learn --object rice_box --grasp wrap --scheduler tcp://h:99999", "Port out of range"),
+    ("learn --object rice_box --grasp wrap --workers 3 --scheduler local:2", "not allowed with argument --workers"),
     ("evaluate position --db {not_sqlite}", "is not an SQLite database"),
     ("evaluate position --trials 0", "--trials: must be within [1, 10000], got 0"),
+    ("evaluate rotation --scheduler tcp://host", "--scheduler: not tcp://HOST:PORT or local:N"),
     ("evaluate position --out /proc/results", "--out: cannot write in /proc/results"),
     ("evaluate bottle-grid --spacing-mm 0", "--spacing-mm: must be within (0, 200], got 0"),
     ("replay /no/such/bag", "bag: /no/such/bag is not a folder"),
@@ -77,6 +82,7 @@ BAD = [
     ("bench loop --seconds 0", "--seconds: must be within (0, 3600], got 0"),
     ("bench loop --spin-s 1", "--spin-s: must be within [0, 0.01], got 1"),
     ("bench sweep --workers -2", "--workers: must be within [0, 256], got -2"),
+    ("bench sweep --scheduler local:x", "--scheduler: local:N, N worker processes: not a whole number"),
     ("train-grasps --trials 0", "--trials: must be within [1, 1000], got 0"),
 ]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "pbd_grasp"
 # The packages that may use rclpy: the nodes, the rclpy layer they share, and the graph client.
 ROS_PACKAGES = ("pbd_grasp.nodes", "pbd_grasp.ros", "pbd_grasp.graph")
-HEAVY = ("rclpy", "mujoco", "cv2", "matplotlib")
+HEAVY = ("rclpy", "mujoco", "cv2", "matplotlib", "dask", "distributed")
 
 
 def run_python(code: str) -> dict:
@@ -44,7 +44,7 @@ print(json.dumps(culprits))
     assert found == [], f"{found[0]} loads rclpy"
 
 
-def test_help_of_every_verb_loads_neither_rclpy_nor_mujoco_opencv_or_matplotlib():
+def test_help_of_every_verb_loads_neither_rclpy_nor_mujoco_opencv_matplotlib_or_dask():
     loaded = run_python(f"""
 import contextlib, io, json, sys
 from pbd_grasp.cli import build_parser

@@ -14,6 +14,8 @@ import pkgutil
 import signal
 import sys
 
+from pbd_grasp.cluster import ClusterError
+
 
 class Stopped(BaseException):
     """Raised in the main thread by SIGTERM or SIGHUP (like KeyboardInterrupt for SIGINT)."""
@@ -69,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(sig, _stop)
     try:
         return int(args.func(args) or 0)
+    except ClusterError as exc:  # no Dask scheduler or workers, or the scheduler lost: its message says which
+        print(f"pbd-grasp {args.verb}: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("pbd-grasp: interrupted (SIGINT); everything it started is stopped", file=sys.stderr)
         return 130

@@ -41,7 +41,7 @@ def register(subparsers) -> None:
                    help="random generator: number of approaches")
     p.add_argument("--spacing", type=_args.number(0.0, 1.0, open_low=True), default=0.05,
                    help="cartesian generator: spacing [m]")
-    p.add_argument("--workers", type=_args.workers, default=2, help="worker processes (0 = in this process)")
+    _args.add_executor_arguments(p)
     p.add_argument("--db", type=_args.sqlite_db, help="SQLite file (default: experience.default_db_path())")
     p.add_argument("--seed", type=_args.seed, help="sweep seed (default from config/experience.yaml)")
     p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
@@ -82,7 +82,8 @@ def summary(report: sweep.SweepReport, n_approaches: int) -> str:
             f"({c[DISCARDED_TABLE]:,} table, {c[DISCARDED_REACH]:,} reach) -> {run:,} run -> "
             f"{c[FORCE_CLOSURE]:,} force closure, {c[FAILED]:,} failed, "
             f"{c[SIMULATION_ERROR]:,} simulation error(s)   "
-            f"[{report.ran} jobs run now, {report.skipped} already done, {report.wall_time_s:.1f} s]")
+            f"[{report.ran} jobs run now on {report.ran_on}, {report.skipped} already done, "
+            f"{report.wall_time_s:.1f} s]")
 
 
 def run(args) -> int:
@@ -91,12 +92,12 @@ def run(args) -> int:
     todo = make_approaches(args, settings)
     jobs = sweep.learn_jobs(args.object, args.grasp, args.mode, args.variant, todo, settings,
                             args.mapping, early_stop=args.early_stop)
-    report = sweep.run_sweep(jobs, db, workers=args.workers, progress=not args.no_progress,
-                             desc=f"learn {args.object}/{args.grasp}/{args.mode}")
+    report = sweep.run_sweep(jobs, db, workers=args.workers, scheduler=args.scheduler,
+                             progress=not args.no_progress, desc=f"learn {args.object}/{args.grasp}/{args.mode}")
     if args.json:
         print(json.dumps({"db": str(db), "approaches": len(todo), "counts": report.counts,
                           "ran": report.ran, "skipped": report.skipped,
-                          "wall_time_s": report.wall_time_s}))
+                          "wall_time_s": report.wall_time_s, "ran_on": report.ran_on}))
     else:
         print(summary(report, len(todo)))
         best = experience.best_approach(db, args.object, args.grasp, args.variant, args.mode)

@@ -21,7 +21,7 @@ def add_common_arguments(p) -> None:
     p.add_argument("--db", type=_args.sqlite_db,
                    help="grasp-experience SQLite file (default: experience.default_db_path())")
     p.add_argument("--out", type=_args.out_dir, default="out/evaluate", help="folder for the CSV, PNG and markdown")
-    p.add_argument("--workers", type=_args.workers, default=2, help="worker processes (0 = in this process)")
+    _args.add_executor_arguments(p)
     p.add_argument("--grid", type=_args.count(1, 1000), nargs=3, metavar=("N_THETA", "N_PHI", "N_PSI"),
                    help="learning grid (default config/experience.yaml: 9 17 9)")
     p.add_argument("--seed", type=_args.seed, help="seed (default from config/experience.yaml)")
@@ -41,6 +41,7 @@ class Context:
         self.db = Path(args.db) if args.db else experience.default_db_path()
         self.out = Path(args.out)
         self.workers = args.workers
+        self.scheduler = args.scheduler
         self.progress = not args.no_progress
         self.mapping = args.mapping
 
@@ -50,7 +51,8 @@ class Context:
 
     def run(self, jobs: list[sweep.GraspJob], desc: str) -> dict[str, list]:
         """Run `jobs` (resumably) and return their database rows by job key."""
-        sweep.run_sweep(jobs, self.db, workers=self.workers, progress=self.progress, desc=desc)
+        sweep.run_sweep(jobs, self.db, workers=self.workers, scheduler=self.scheduler, progress=self.progress,
+                        desc=desc)
         conn = experience.connect(self.db)
         try:
             return experience.rows_of_jobs(conn, [j.key for j in jobs])
