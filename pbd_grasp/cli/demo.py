@@ -8,7 +8,11 @@ from pathlib import Path
 
 from pbd_grasp import argtypes as _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.graph.processes import CELL_NODES, SIDES, expand_nodes
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
+
+# What may run on another host: any node but the recorder (the demo reads its bag), or a side.
+REMOTE_CHOICES = tuple(n for n in CELL_NODES if n != "recorder") + tuple(SIDES)
 
 
 def register(subparsers) -> None:
@@ -28,9 +32,20 @@ def register(subparsers) -> None:
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop to the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run the 1 kHz loop as fast as it goes (default)")
+    parser.add_argument("--remote", nargs="+", choices=REMOTE_CHOICES, default=(), metavar="NODE",
+                        help="nodes (or a side: robot = hand_sim hybrid_controller, teacher = glove grasp_classifier "
+                             "object_recognizer grasp_mapper) that run on another host, started there with "
+                             "`pbd-grasp nodes` on the same ROS_DOMAIN_ID: waited for instead of started")
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, check=check)
+
+
+def check(args) -> None:
+    """--remote: its sides expanded; hand_sim's pacing is set where it runs."""
+    args.remote = expand_nodes(args.remote)
+    if args.realtime and "hand_sim" in args.remote:
+        raise ValueError("--realtime needs hand_sim here: start the remote one with realtime:=true instead")
 
 
 def run(args) -> int:
@@ -44,7 +59,8 @@ def run(args) -> int:
         (lambda line: print(line, flush=True))
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
-                       alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True))
+                       alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
+                       remote=args.remote)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -18,6 +18,7 @@ from dataclasses import replace
 
 from pbd_grasp import argtypes as _args
 from pbd_grasp import limits
+from pbd_grasp.graph.processes import SIDES
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
 
 
@@ -51,9 +52,23 @@ def register(subparsers) -> None:
     p.add_argument("--snapshot", type=_args.out_file, help="write a PNG of the final grasp")
     p.add_argument("--timeout", type=_args.timeout_s, default=300.0, help="wall-time limit of the episode [s]")
     p.add_argument("--domain-id", type=_args.domain_id,
-                   help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed)")
+                   help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --remote: "
+                        "the environment's ROS_DOMAIN_ID)")
+    p.add_argument("--remote", nargs="+", choices=SIDES["robot"] + ("robot",), default=(), metavar="NODE",
+                   help="hand_sim and/or hybrid_controller run on another host (`pbd-grasp nodes NODE` there, same "
+                        "ROS_DOMAIN_ID): wait for them instead of starting them; discovery as the environment says")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run, check=planned_grasp)
+    p.set_defaults(func=run, check=check)
+
+
+def check(args) -> None:
+    """What the argument types cannot check: the grasp itself, and what needs a node started here."""
+    from pbd_grasp.graph.processes import expand_nodes
+
+    args.remote = expand_nodes(args.remote)
+    if "hybrid_controller" in args.remote and args.plot:
+        raise ValueError("--plot needs the controller's episode log: hybrid_controller must run here, not --remote")
+    planned_grasp(args)
 
 
 def planned_grasp(args):
@@ -86,7 +101,7 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say)
+                      domain_id=args.domain_id, progress=say, remote=args.remote)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3

@@ -10,7 +10,8 @@ rclpy use), and gives the commands that start node processes (`pbd-grasp demo`, 
 - `call(service, request, timeout_s)`: a service call with a named timeout per call, re-sent every
   retry_s while unanswered (every request the cell's clients make is safe to repeat);
 - `collect(msg_type, topic, qos)`: a subscription that appends every message to a list;
-- `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a timeout.
+- `wait_for_nodes`, `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a
+  timeout.
 """
 from __future__ import annotations
 
@@ -142,6 +143,13 @@ class GraphClient:
             return
         raise CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
                           f"{', '.join(sorted(found))} already there; stop it or use another ROS_DOMAIN_ID")
+
+    def wait_for_nodes(self, names: Iterable[str], timeout_s: float) -> None:
+        """Until a node of every name is on the graph (on this host or another); GraphTimeout naming the
+        missing ones."""
+        wanted = set(names)
+        self._discover(lambda: wanted - {n for n, _ in self.node.get_node_names_and_namespaces()}, "nodes",
+                       timeout_s)
 
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
         """Until every topic has a publisher; GraphTimeout naming the missing ones."""

@@ -21,15 +21,13 @@ from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspRe
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
 from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns
 
-# Start order: the recorder first so that it sees every topic from its first message.
-NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_classifier",
-         "object_recognizer", "grasp_mapper")
+NODES = CELL_NODES  # started in this order: the recorder first, so that it sees every topic from its first message
 SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
             "/glove/start_demonstration")
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
@@ -49,6 +47,8 @@ class DemoOptions:
     variant: str | None = None
     progress: Callable[[str], None] = print
     alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
+    # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
+    remote: tuple[str, ...] = ()
 
 
 @dataclass
@@ -249,15 +249,20 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     launcher = Launcher(out / "logs")
     cell = Cell(launcher)
     cell.progress = opts.progress
+    wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
+    here = tuple(n for n in wanted if n not in opts.remote)
     try:
-        cell.client.refuse_other_cell(NODES)
+        cell.client.refuse_other_cell(here)
         t = time.monotonic()
-        for node in NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller"):
+        for node in here:
             params = node_parameters(node, opts, bag_dir, out)
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
         up_s = config["timeouts_s"]["graph_up"]
+        if opts.remote:
+            opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
+            cell.client.wait_for_nodes(opts.remote, up_s)
         cell.client.wait_for_services(SERVICES, up_s)
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS

@@ -1,8 +1,11 @@
 """One grasp through the two-process 1 kHz loop: hand_sim + hybrid_controller as node processes.
 
-`execute(plan)` starts both executables in a ROS domain of their own, asks hand_sim to execute the
-GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
-duration) and returns a summary of the GraspResult and the controller's last status.
+`execute(plan)` starts both executables in a ROS domain of their own, sets hand_sim's scene to the plan's
+object, asks hand_sim to execute the GraspPlan (place the hand on the approach, precision: retract, then
+lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's last
+status. Either node may run on another host instead (`remote`, started there with `pbd-grasp nodes`): then
+the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery settings) and the
+lockstep loop runs over the network.
 """
 from __future__ import annotations
 
@@ -12,44 +15,61 @@ import time
 from pathlib import Path
 
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
-from pbd_grasp_msgs.srv import ExecuteGrasp
+from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
 from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+from pbd_grasp.graph.processes import SIDES, Launcher, ProcessWatch, discovery, private_domain, shared_domain
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
-NODES = ("hand_sim", "hybrid_controller")
+NODES = SIDES["robot"]
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
-            log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None) -> dict:
+            log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
+            remote: tuple[str, ...] = ()) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
-    per-tick log, <log_dir>/<plan_id>.npz)."""
+    per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
+    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here)."""
+    here = tuple(n for n in NODES if n not in remote)
+    if "hand_sim" in remote and (realtime or snapshot):
+        raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
+                         "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
-    domain, env = private_domain(domain_id)
-    progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} (localhost); logs in {log_dir}")
+    domain, env = shared_domain(domain_id) if remote else private_domain(domain_id)
+    where = f"{', '.join(remote)} on other hosts, {discovery(env)}" if remote else "localhost"
+    progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
     wall_start = time.perf_counter()
     with Launcher(log_dir, env=env) as launcher, \
             GraphClient("pbd_grasp_grasp", domain_id=domain, watch=ProcessWatch(launcher)) as client:
         results = client.collect(GraspResult, "/grasp/result", EVENTS)
         status = client.collect(ControllerStatus, "/controller/status", EVENTS)
-        client.refuse_other_cell(NODES)
-        sim_params = {"object_names": [plan.object_name], "realtime": realtime,
-                      "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
-                      "variant": plan.object_variant, "camera_rate_hz": 0.0}
-        if snapshot_dir:
-            sim_params["snapshot_dir"] = str(snapshot_dir)
-        launcher.start("hand_sim", sim_params)
-        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
-        progress(f"grasp: started {', '.join(NODES)}")
-        client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
+        client.refuse_other_cell(here)
+        pose = [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi]
+        if "hand_sim" in here:
+            sim_params = {"object_names": [plan.object_name], "realtime": realtime, "object_poses": pose,
+                          "variant": plan.object_variant, "camera_rate_hz": 0.0}
+            if snapshot_dir:
+                sim_params["snapshot_dir"] = str(snapshot_dir)
+            launcher.start("hand_sim", sim_params)
+        if "hybrid_controller" in here:
+            launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        progress(f"grasp: started {', '.join(here) or 'no node'}" + (f"; waiting for {', '.join(remote)}" if remote
+                                                                      else ""))
+        client.wait_for_nodes(NODES, START_S)
+        client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
         client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
         client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+        # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
+        scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
+                                   variant=plan.object_variant, target=plan.object_name)
+        reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
+        if not reset.success:
+            raise ValueError(f"hand_sim refused the scene: {reset.message}")
         answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
         if not answer.accepted:
             raise ValueError(f"hand_sim refused the grasp: {answer.message}")

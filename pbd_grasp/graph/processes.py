@@ -3,7 +3,8 @@
 Plain Python (no rclpy). Each process runs `<executable> --ros-args --params-file config/<node>.yaml
 -p k:=v`, its output goes to `<log_dir>/<name>.log`, and it is stopped with SIGINT, then SIGTERM, then
 SIGKILL. `ProcessWatch` notices a node that exited or was stopped (SIGSTOP); `private_domain` gives
-node processes a ROS domain of their own.
+node processes a ROS domain of their own on this machine, `shared_domain` one that other hosts can join
+(the cell split over hosts: `CELL_NODES`, the `SIDES`, `expand_nodes`).
 """
 from __future__ import annotations
 
@@ -201,3 +202,41 @@ def private_domain(domain_id: int | None = None) -> tuple[int, dict[str, str]]:
     one of PRIVATE_DOMAINS, with localhost-only discovery."""
     domain = random.randint(*PRIVATE_DOMAINS) if domain_id is None else int(domain_id)
     return domain, dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+def shared_domain(domain_id: int | None = None) -> tuple[int, dict[str, str]]:
+    """(domain id, environment) for node processes that talk to nodes on other hosts: `domain_id`, else the
+    environment's ROS_DOMAIN_ID (ROS's default 0), with the environment's discovery settings
+    (ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_STATIC_PEERS) as they are."""
+    domain = int(os.environ.get("ROS_DOMAIN_ID") or 0) if domain_id is None else int(domain_id)
+    return domain, dict(os.environ, ROS_DOMAIN_ID=str(domain))
+
+
+def discovery(env: dict[str, str]) -> str:
+    """How the nodes of `env` find others, for messages: its discovery range and static peers."""
+    text = f"ROS_AUTOMATIC_DISCOVERY_RANGE={env.get('ROS_AUTOMATIC_DISCOVERY_RANGE') or 'SUBNET (default)'}"
+    if env.get("ROS_STATIC_PEERS"):
+        text += f", ROS_STATIC_PEERS={env['ROS_STATIC_PEERS']}"
+    return text
+
+
+# The cell's nodes (the demonstration starts them in this order: the recorder first, so that it sees every
+# topic from its first message) and its two sides, which may run on different hosts.
+CELL_NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_classifier", "object_recognizer",
+              "grasp_mapper")
+SIDES = {"robot": ("hand_sim", "hybrid_controller"),
+         "teacher": ("glove", "grasp_classifier", "object_recognizer", "grasp_mapper")}
+
+
+def expand_nodes(names: Iterable[str]) -> tuple[str, ...]:
+    """Node names with the SIDES ('robot', 'teacher') replaced by their nodes, each once, in the order of
+    CELL_NODES; ValueError naming an unknown name."""
+    wanted: set[str] = set()
+    for name in names:
+        if name in SIDES:
+            wanted.update(SIDES[name])
+        elif name in CELL_NODES:
+            wanted.add(name)
+        else:
+            raise ValueError(f"unknown node {name!r}: one of {', '.join(CELL_NODES + tuple(SIDES))}")
+    return tuple(n for n in CELL_NODES if n in wanted)

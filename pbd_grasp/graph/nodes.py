@@ -1,0 +1,37 @@
+"""`pbd-grasp nodes`: some of the cell's nodes on this host, for a cell that spans hosts.
+
+`serve(nodes)` starts the node executables (each with its config/<node>.yaml) in the shared ROS domain
+(`--domain-id` or ROS_DOMAIN_ID, the environment's discovery settings), refuses to start beside nodes of the
+same names already on the domain (another cell: two would answer each other's requests), says when they are
+on the graph and then keeps them running until it is stopped (Ctrl-C, SIGTERM) or one of them dies
+(NodeDied, named with its last log lines). The orchestrating command on the other host (`pbd-grasp demo
+--remote ...`, `pbd-grasp grasp --remote ...`) finds them there and starts the rest.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.processes import Launcher, ProcessWatch, discovery, shared_domain
+
+START_S = 60.0  # node processes up and on the graph [s]
+WATCH_S = 1.0  # spin period while serving [s]
+
+
+def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print) -> None:
+    """Start `nodes` and keep them running until an exception: NodeDied (checked every WATCH_S [s]),
+    CellRunning, GraphTimeout, KeyboardInterrupt; the processes are always stopped on the way out."""
+    domain, env = shared_domain(domain_id)
+    if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
+        progress(f"nodes: warning: {discovery(env)}: nodes on other hosts will not find these "
+                 f"(unset it or set SUBNET)")
+    with Launcher(log_dir, env=env) as launcher, \
+            GraphClient("pbd_grasp_nodes", domain_id=domain, watch=ProcessWatch(launcher)) as client:
+        client.refuse_other_cell(nodes)
+        for node in nodes:
+            launcher.start(node)
+        client.wait_for_nodes(nodes, START_S)
+        progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={domain} ({discovery(env)}); logs in "
+                 f"{log_dir}; Ctrl-C stops them")
+        while True:
+            client.spin_for(WATCH_S)
