@@ -152,7 +152,13 @@ class DaskExecutor(cf.Executor):
                 f"closed); every finished job is stored: start a scheduler and workers and run the same "
                 f"command again to resume"))
         elif inner.exception() is not None:
-            self._settle(task, exc=inner.exception())
+            from distributed import KilledWorker
+
+            exc = inner.exception()
+            if isinstance(exc, KilledWorker):  # the task ended every worker process it ran on
+                exc = ClusterError(f"a task killed every dask worker process that ran it ({exc}); every finished "
+                                   f"job is stored")
+            self._settle(task, exc=exc)
         else:
             self._settle(task, result=inner.result())
 

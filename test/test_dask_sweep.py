@@ -238,3 +238,13 @@ def test_workers_that_would_store_other_rows_are_refused_before_any_job_runs(tmp
             assert done_jobs(db) == 0
         finally:
             dask.stop()
+
+
+def test_a_task_that_kills_every_worker_it_runs_on_is_a_clear_error(local2):
+    """distributed gives up on a task after its workers died `allowed-failures` + 1 times (KilledWorker);
+    the executor says so as a ClusterError (the command's one-line error), and the nannies restart the
+    workers."""
+    task = local2.executor.submit(os._exit, 1)  # exits the worker process that runs it
+    with pytest.raises(cluster.ClusterError, match="a task killed every dask worker process that ran it"):
+        task.result(timeout=240)
+    wait_for(lambda: len(local2.client.run(os.getpid)) == 2, 120, "two workers again")

@@ -33,6 +33,10 @@ from pbd_grasp.vocabulary import (
     PRECISION,
 )
 
+DASK_RATIO_GOAL = 0.9  # Dask attempts/s over the process pool's on the same machine, the 1,377 dynamic sweep
+OVERHEAD_TASKS = 500  # no-op tasks timed per executor
+# Row columns that differ between two runs of the same jobs (the row id, the run's own timing).
+VOLATILE = ("id", "wall_time_s", "created_at")
 GOALS = {"dynamic_grasp_wall_s": 0.15, "dynamic_sweep_wall_s": 90.0, "kinematic_precision_sweep_wall_s": 60.0,
          "early_stop_dynamic_grasp_wall_s": 0.05, "early_stop_dynamic_sweep_wall_s": 25.0,
          "early_stop_outcome_agreement": 0.99, "early_stop_quality_tolerance": 0.02}
@@ -46,7 +50,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--agreement-grasp", default="wrap", choices=BARRETT_GRASPS + ("none",),
                         help="a second dynamic sweep compared with and without early stop ('none': skip)")
     parser.add_argument("--precision-grasp", default="two_finger_thumb", choices=BARRETT_GRASPS)
-    parser.add_argument("--workers", type=_args.workers, default=2)
+    _args.add_executor_arguments(parser)
     parser.add_argument("--single", type=_args.count(1, 10_000), default=10, help="dynamic grasps timed on one core")
     parser.add_argument("--grid", type=_args.count(1, 1000), nargs=3, default=None,
                         metavar=("N_THETA", "N_PHI", "N_PSI"),
@@ -61,12 +65,15 @@ def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> li
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings, early_stop=early_stop)
 
 
-def _timed_sweep(jobs, workers: int, progress: bool, db: Path) -> dict:
-    report = sweep.run_sweep(jobs, db, workers=workers, progress=progress, desc="bench")
+def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:
+    """One sweep into a fresh database: on --scheduler when given (and on_scheduler), else on --workers
+    local processes."""
+    report = sweep.run_sweep(jobs, db, workers=args.workers, scheduler=args.scheduler if on_scheduler else None,
+                             progress=progress, desc="bench")
     attempts = sum(report.counts.values())
     return {"jobs": report.jobs, "attempts": attempts, "wall_time_s": round(report.wall_time_s, 2),
             "attempts_per_s": round(attempts / report.wall_time_s, 1), "counts": report.counts,
-            "load_avg_1min_end": round(os.getloadavg()[0], 2)}
+            "ran_on": report.ran_on, "load_avg_1min_end": round(os.getloadavg()[0], 2)}
 
 
 def _rows(db: Path, jobs) -> list:
@@ -76,6 +83,16 @@ def _rows(db: Path, jobs) -> list:
     finally:
         conn.close()
     return [by_key[j.key][0] for j in jobs]
+
+
+def _comparable(db: Path, jobs) -> list[tuple]:
+    """Every stored row of `jobs` without the VOLATILE columns, in job and attempt order."""
+    conn = experience.connect(db)
+    try:
+        by_key = experience.rows_of_jobs(conn, [j.key for j in jobs])
+    finally:
+        conn.close()
+    return [tuple((k, row[k]) for k in row.keys() if k not in VOLATILE) for j in jobs for row in by_key.get(j.key, [])]
 
 
 def agreement(full: list, early: list) -> dict:
@@ -135,23 +152,79 @@ def _compared_sweeps(args, settings, grasp: str, progress: bool, folder: Path) -
     """The dynamic sweep of `grasp` with and without early stop, and their agreement."""
     full, early = (_jobs(args, settings, grasp, DYNAMIC, stop) for stop in (False, True))
     out = {"grasp": grasp, "load_avg_1min_start": round(os.getloadavg()[0], 2)}
-    out["five_s"] = _timed_sweep(full, args.workers, progress, folder / f"{grasp}_5s.sqlite")
-    out["early_stop"] = _timed_sweep(early, args.workers, progress, folder / f"{grasp}_early.sqlite")
+    out["five_s"] = _timed_sweep(full, args, progress, folder / f"{grasp}_5s.sqlite")
+    out["early_stop"] = _timed_sweep(early, args, progress, folder / f"{grasp}_early.sqlite")
     out["agreement"] = agreement(_rows(folder / f"{grasp}_5s.sqlite", full),
                                  _rows(folder / f"{grasp}_early.sqlite", early))
     return out
 
 
+def _noop(x):
+    """The task of the overhead measurement."""
+    return x
+
+
+def task_overhead_ms(executor, slots: int, n: int = OVERHEAD_TASKS) -> float:
+    """Wall time per no-op task [ms] through `executor`, submitted as run_sweep does (at most 4 per slot
+    in flight, the next one as soon as one finishes)."""
+    import concurrent.futures as cf
+
+    for future in [executor.submit(_noop, i) for i in range(2 * slots)]:  # warm: workers up, imports done
+        future.result()
+    pending: set = set()
+    todo = iter(range(n))
+    start = time.perf_counter()
+    while True:
+        for i in todo:
+            pending.add(executor.submit(_noop, i))
+            if len(pending) >= 4 * slots:
+                break
+        if not pending:
+            break
+        done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+        for future in done:
+            future.result()
+    return round((time.perf_counter() - start) / n * 1e3, 3)
+
+
+def dask_vs_process_pool(args, settings, progress: bool, folder: Path) -> dict:
+    """The 5-s dynamic sweep of --dynamic-grasp on --workers local processes and on --scheduler, one after
+    the other: attempts/s of each, their ratio (goal DASK_RATIO_GOAL), whether the rows are identical, and
+    the per-task overhead of both executors (a task of the Dask sweep holds `batch` jobs)."""
+    from pbd_grasp import cluster
+
+    jobs = _jobs(args, settings, args.dynamic_grasp, DYNAMIC)
+    pool = _timed_sweep(jobs, args, progress, folder / "pool.sqlite", on_scheduler=False)
+    dask = _timed_sweep(jobs, args, progress, folder / "dask.sqlite")
+    executor = sweep.make_executor(args.workers)
+    try:
+        pool_ms = task_overhead_ms(executor, max(args.workers, 1))
+    finally:
+        executor.shutdown()
+    with cluster.connect(args.scheduler) as connection:
+        dask_ms = task_overhead_ms(connection.executor, connection.slots())
+        batch = cluster.batch_size(len(jobs), connection.slots())
+    return {"grasp": args.dynamic_grasp, "process_pool": pool, "dask": dask, "goal_ratio": DASK_RATIO_GOAL,
+            "ratio": round(dask["attempts_per_s"] / pool["attempts_per_s"], 3),
+            "rows_identical": _comparable(folder / "pool.sqlite", jobs) == _comparable(folder / "dask.sqlite", jobs),
+            "task_overhead_ms": {"process_pool": pool_ms, "dask": dask_ms}, "dask_jobs_per_task": batch,
+            "dask_overhead_per_job_ms": round(dask_ms / batch, 3),
+            "load_avg_1min_end": round(os.getloadavg()[0], 2)}
+
+
 def run(args) -> dict:
     settings = load_node_params("experience")
     progress = not args.json
-    result = {"object": args.object, "variant": args.variant, "workers": args.workers, "goals": GOALS,
+    result = {"object": args.object, "variant": args.variant, "workers": args.workers,
+              "scheduler": args.scheduler, "goals": GOALS,
               "dynamic_grasp": {"grasp": args.dynamic_grasp,
                                 "five_s": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC), args.single),
                                 "early_stop": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC, True),
                                                       args.single)}}
     if not args.skip_sweeps:
         with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+            if args.scheduler:
+                result["dask_vs_process_pool"] = dask_vs_process_pool(args, settings, progress, Path(tmp))
             result["dynamic_sweep"] = _compared_sweeps(args, settings, args.dynamic_grasp, progress, Path(tmp))
             if args.agreement_grasp != "none":
                 result["agreement_sweep"] = _compared_sweeps(args, settings, args.agreement_grasp, progress,
@@ -160,7 +233,7 @@ def run(args) -> dict:
             precision = _jobs(args, settings, args.precision_grasp, KINEMATIC)
             result["kinematic_precision_sweep"] = dict(
                 grasp=args.precision_grasp, strategy=strategy, load_avg_1min_start=round(os.getloadavg()[0], 2),
-                **_timed_sweep(precision, args.workers, progress, Path(tmp) / "precision.sqlite"))
+                **_timed_sweep(precision, args, progress, Path(tmp) / "precision.sqlite"))
             if strategy != PRECISION:
                 result["kinematic_precision_sweep"]["note"] = f"{args.precision_grasp} is a {POWER} grasp"
     result["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
