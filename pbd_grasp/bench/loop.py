@@ -168,7 +168,7 @@ def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tupl
         client.spin_until(lambda: peer.state_out.tac_pub.get_subscription_count() == 1
                           and client.node.count_publishers("/hand/effort_command") == 1, 30.0, "the pong process")
         client.spin_for(0.5)
-        peer.command = None
+        peer.plan_id, peer.command = "", None
         out["pingpong"], latencies[f"{name} pingpong"] = _loop(peer, None, args.seconds, False, not args.no_clock)
         _stop(launcher, pong)
         peer.close()
@@ -205,37 +205,43 @@ def _goals(result: dict) -> dict:
 
 
 def run(args) -> dict:
-    from pbd_grasp import realtime
-    from pbd_grasp.graph.client import GraphClient
-    from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+    from pbd_grasp.graph.client import private_client
+    from pbd_grasp.graph.processes import Launcher
     from pbd_grasp.sim import HandSimulator
 
     sim = HandSimulator([ObjectPlacement(args.object, TablePose(0.0, 0.0))])
     approach = Approach(math.pi / 2, 0.0, 0.0)
     if sim.place_hand(approach, np.zeros(4)) != PLACED:
         raise RuntimeError(f"cannot place the hand at {approach} on {args.object}: {sim.placement_message}")
-    domain, env = private_domain(args.domain_id)
     priorities = {"off": (0,), "on": (RT_PRIORITY,), "both": (0, RT_PRIORITY)}[args.rt]
     loads = {"quiet": (False,), "loaded": (True,), "both": (False, True)}[args.loads]
     result: dict = {"goals": GOALS, "object": args.object, "seconds": args.seconds, "spin_s": args.spin_s,
                     "clock_per_tick": not args.no_clock, "cpu_count": os.cpu_count(), "runs": {}}
     latencies: dict[str, np.ndarray] = {}
-    with Launcher(tempfile.mkdtemp(prefix="bench_loop_"), env=env) as launcher, \
-            GraphClient("bench_loop", domain_id=domain, watch=ProcessWatch(launcher)) as client:
-        client.refuse_other_cell(("hybrid_controller", "hand_sim"))
-        for priority in priorities:
-            if priority:
-                problems = realtime.enable(priority, True)  # this process: hand_sim's side of the loop
-                if problems:
-                    result["rt_refused"] = problems
-                    continue
-            for loaded in loads:
-                name = f"{'rt' if priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
-                result["runs"][name], lat = _config(client, launcher, args, sim, priority, loaded)
-                latencies.update(lat)
-            realtime.set_normal()
+    with Launcher(tempfile.mkdtemp(prefix="bench_loop_")) as launcher:
+        client, launcher.env = private_client("bench_loop", launcher, ("hybrid_controller", "hand_sim"),
+                                              args.domain_id)
+        with client:
+            _configs(client, launcher, args, sim, priorities, loads, result, latencies)
     result["goals_met"] = _goals(result)
     if args.png and latencies:
         result["latency_png"] = _save_png(latencies, Path(args.png))
     result["load_avg_1min"] = round(os.getloadavg()[0], 2)
     return result
+
+
+def _configs(client, launcher, args, sim, priorities, loads, result: dict, latencies: dict) -> None:
+    """Every scheduling x load configuration asked for, into result['runs'] and `latencies`."""
+    from pbd_grasp import realtime
+
+    for priority in priorities:
+        if priority:
+            problems = realtime.enable(priority, True)  # this process: hand_sim's side of the loop
+            if problems:
+                result["rt_refused"] = problems
+                continue
+        for loaded in loads:
+            name = f"{'rt' if priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
+            result["runs"][name], lat = _config(client, launcher, args, sim, priority, loaded)
+            latencies.update(lat)
+        realtime.set_normal()

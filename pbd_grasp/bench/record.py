@@ -77,24 +77,28 @@ def _step(launcher, client, folder: Path, n_topics: int, args) -> dict:
 
 
 def run(args) -> dict:
-    from pbd_grasp.graph.client import GraphClient
-    from pbd_grasp.graph.processes import Launcher, private_domain
+    from pbd_grasp.graph.client import private_client
+    from pbd_grasp.graph.processes import Launcher
 
-    domain, env = private_domain(args.domain_id)
     result: dict = {"goal_msg_per_s": GOAL_MSG_PER_S, "rate_hz": args.rate_hz, "image_hz": args.image_hz,
                     "seconds": args.seconds, "steps": []}
-    with tempfile.TemporaryDirectory(prefix="bench_record_") as tmp, \
-            Launcher(Path(tmp) / "logs", env=env) as launcher, \
-            GraphClient("bench_record", domain_id=domain) as client:
-        for n_topics in sorted(args.topics):
-            step = _step(launcher, client, Path(tmp), n_topics, args)
-            result["steps"].append(step)
-            if not args.json:
-                print(json.dumps(step), file=sys.stderr, flush=True)
-            if step["drops"]:
-                break
+    with tempfile.TemporaryDirectory(prefix="bench_record_") as tmp, Launcher(Path(tmp) / "logs") as launcher:
+        client, launcher.env = private_client("bench_record", launcher, ("recorder", "bench_traffic"), args.domain_id)
+        with client:
+            _steps(launcher, client, Path(tmp), args, result)
     clean = [s for s in result["steps"] if not s["drops"] and s["images_recorded"] == s["images_sent"]]
     result["sustained_msg_per_s"] = max((s["recorded_msg_per_s"] for s in clean), default=0)
     result["first_drop_at_msg_per_s"] = next((s["offered_msg_per_s"] for s in result["steps"] if s["drops"]), None)
     result["goal_met"] = result["sustained_msg_per_s"] >= GOAL_MSG_PER_S
     return result
+
+
+def _steps(launcher, client, folder: Path, args, result: dict) -> None:
+    """The rising steps, until one loses messages."""
+    for n_topics in sorted(args.topics):
+        step = _step(launcher, client, folder, n_topics, args)
+        result["steps"].append(step)
+        if not args.json:
+            print(json.dumps(step), file=sys.stderr, flush=True)
+        if step["drops"]:
+            break

@@ -24,7 +24,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from pbd_grasp import limits
-from pbd_grasp.graph.processes import ProcessWatch
+from pbd_grasp.graph.processes import ProcessWatch, private_domain
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
@@ -140,8 +140,20 @@ class GraphClient:
             self.spin_until(seen, wait_s, "discovery")
         except GraphTimeout:
             return
-        raise CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
-                          f"{', '.join(sorted(found))} already there; stop it or use another ROS_DOMAIN_ID")
+        raise self._cell_running(found, "already there")
+
+    def refuse_twins(self, names: Iterable[str]) -> None:
+        """Raise CellRunning when a node of `names` runs twice on this client's domain: the check after
+        this command's own nodes are up, for another cell that refuse_other_cell missed (discovery of a
+        busy machine can take longer than its wait) or that started meanwhile."""
+        seen = [n for n, _ in self.node.get_node_names_and_namespaces()]
+        twins = {n for n in set(names) if seen.count(n) > 1}
+        if twins:
+            raise self._cell_running(twins, "running twice")
+
+    def _cell_running(self, names: set[str], how: str) -> CellRunning:
+        return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
+                           f"{', '.join(sorted(names))} {how}; stop it or use another ROS_DOMAIN_ID")
 
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
         """Until every topic has a publisher; GraphTimeout naming the missing ones."""
@@ -188,3 +200,21 @@ class GraphClient:
             self.spin_until(done, timeout_s, what)
         except GraphTimeout:
             raise GraphTimeout(f"{what} not up after {timeout_s:g} s: {sorted(left)}") from None
+
+
+def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None,
+                   tries: int = 5) -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`) and the environment for node processes in a ROS domain of
+    their own: `domain_id`, or a random private one (pbd_grasp.graph.processes.private_domain) where no
+    node of `nodes` runs yet, tried up to `tries` times. Raises CellRunning when none was free."""
+    for _ in range(1 if domain_id is not None else tries):
+        domain, env = private_domain(domain_id)
+        client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+        try:
+            client.refuse_other_cell(nodes)
+            return client, env
+        except CellRunning:
+            client.close()
+            if domain_id is not None:
+                raise
+    raise CellRunning(f"no free private ROS domain after {tries} tries (every one had one of {sorted(nodes)})")

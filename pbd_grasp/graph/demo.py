@@ -10,6 +10,7 @@ named with its last log lines (pbd_grasp.graph.client).
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -20,7 +21,7 @@ import yaml
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
-from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.client import CellRunning, GraphClient
 from pbd_grasp.graph.processes import Launcher, NodeDied, ProcessWatch
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
@@ -246,6 +247,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         raise FileExistsError(f"{bag_dir} exists: choose another --out or remove it")
     report.bag = str(bag_dir)
     started = time.monotonic()
+    refused = False
     launcher = Launcher(out / "logs")
     cell = Cell(launcher)
     cell.progress = opts.progress
@@ -262,6 +264,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
+        cell.client.refuse_twins(NODES)
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")
@@ -271,9 +274,14 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     except NodeDied as exc:
         opts.alarm(f"{exc}\nstopping the other nodes (the recorder last)")
         raise
+    except CellRunning:
+        refused = True
+        raise
     finally:
         cell.close()
         _stop_recorder_last(launcher)
+        if refused:  # the bag this run began holds the other cell's messages too
+            shutil.rmtree(bag_dir, ignore_errors=True)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report
 

@@ -14,8 +14,8 @@ from pathlib import Path
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp
 
-from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+from pbd_grasp.graph.client import private_client
+from pbd_grasp.graph.processes import Launcher
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
@@ -31,33 +31,14 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     per-tick log, <log_dir>/<plan_id>.npz)."""
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
-    domain, env = private_domain(domain_id)
-    progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} (localhost); logs in {log_dir}")
     wall_start = time.perf_counter()
-    with Launcher(log_dir, env=env) as launcher, \
-            GraphClient("pbd_grasp_grasp", domain_id=domain, watch=ProcessWatch(launcher)) as client:
-        results = client.collect(GraspResult, "/grasp/result", EVENTS)
-        status = client.collect(ControllerStatus, "/controller/status", EVENTS)
-        client.refuse_other_cell(NODES)
-        sim_params = {"object_names": [plan.object_name], "realtime": realtime,
-                      "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
-                      "variant": plan.object_variant, "camera_rate_hz": 0.0}
-        if snapshot_dir:
-            sim_params["snapshot_dir"] = str(snapshot_dir)
-        launcher.start("hand_sim", sim_params)
-        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
-        progress(f"grasp: started {', '.join(NODES)}")
-        client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
-        client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
-        client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
-        answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
-        if not answer.accepted:
-            raise ValueError(f"hand_sim refused the grasp: {answer.message}")
-        client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
-                          "grasp result from hand_sim")
-        client.spin_for(STATUS_TAIL_S)
-        result = next(r for r in results if r.plan_id == plan.plan_id)
-        out = summary(result, [s for s in status if s.plan_id == plan.plan_id], time.perf_counter() - wall_start)
+    with Launcher(log_dir) as launcher:
+        client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+        with client:
+            domain = client.context.get_domain_id()
+            progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} (localhost); logs in {log_dir}")
+            result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress)
+    out = summary(result, status, time.perf_counter() - wall_start)
     out["logs"], out["domain_id"] = str(log_dir), domain
     if snapshot and snapshot_dir:
         made = snapshot_dir / f"{plan.plan_id}.png"
@@ -67,6 +48,31 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     episode_log = log_dir / f"{plan.plan_id}.npz"
     out["episode_log"] = str(episode_log) if episode_log.is_file() else None
     return out
+
+
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress):
+    """Start the two nodes, execute `plan`; (its GraspResult, the controller's statuses of it)."""
+    results = client.collect(GraspResult, "/grasp/result", EVENTS)
+    status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+    sim_params = {"object_names": [plan.object_name], "realtime": realtime,
+                  "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
+                  "variant": plan.object_variant, "camera_rate_hz": 0.0}
+    if snapshot_dir:
+        sim_params["snapshot_dir"] = str(snapshot_dir)
+    launcher.start("hand_sim", sim_params)
+    launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+    progress(f"grasp: started {', '.join(NODES)}")
+    client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
+    client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
+    client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+    client.refuse_twins(NODES)
+    answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
+    if not answer.accepted:
+        raise ValueError(f"hand_sim refused the grasp: {answer.message}")
+    client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
+                      "grasp result from hand_sim")
+    client.spin_for(STATUS_TAIL_S)
+    return next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id]
 
 
 def summary(result, status: list, wall_s: float) -> dict:

@@ -10,7 +10,7 @@ import time
 
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, HandCommand
 
-from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.client import GraphClient, GraphTimeout
 from pbd_grasp.lockstep import SPIN_S
 from pbd_grasp.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
@@ -32,6 +32,7 @@ class LockstepPeer:
     def __init__(self, client: GraphClient, spin_s: float = SPIN_S):
         self.client = client
         node = client.node
+        self.plan_id = ""  # the episode whose commands are taken ('' = the ping-pong's, which names none)
         self.command = None  # last HandCommand
         self.command_time = 0.0  # perf_counter at its arrival [s]
         self.keep_commands = False  # keep every (arrival perf_counter [s], HandCommand) in `commands`
@@ -51,6 +52,8 @@ class LockstepPeer:
         node.destroy_subscription(self._cmd_sub)
 
     def _on_command(self, msg) -> None:
+        if msg.plan_id != self.plan_id:
+            return  # an answer to an earlier episode
         self.command, self.command_time = msg, time.perf_counter()
         if self.keep_commands:
             self.commands.append((self.command_time, msg))
@@ -63,11 +66,20 @@ class LockstepPeer:
 
     def start_episode(self, plan_id: str, preshape_rad, force_n: float = 5.0, duration_s: float = EPISODE_S) -> None:
         """Publish a rice-box wrap plan on /hand/episode and wait until the controller reports it."""
+        self.plan_id, self.command = plan_id, None
         scheme = GraspScheme("wrap", POWER, tuple(preshape_rad), force_setpoint_n=force_n, duration_s=duration_s)
-        plan = PlannedGrasp(scheme, "rice_box", Approach(math.pi / 2, 0.0, 0.0), TablePose(0.0, 0.0))
-        self.plan_pub.publish(plan_message(plan, plan_id, "primitive"))
-        self.client.spin_until(lambda: any(s.plan_id == plan_id for s in self.status), 10.0,
-                               f"hybrid_controller reporting plan {plan_id}")
+        plan = plan_message(PlannedGrasp(scheme, "rice_box", Approach(math.pi / 2, 0.0, 0.0), TablePose(0.0, 0.0)),
+                            plan_id, "primitive")
+        deadline = time.monotonic() + 10.0
+        while True:  # published again while unreported: a sample sent before the reader matched is lost
+            self.plan_pub.publish(plan)
+            try:
+                self.client.spin_until(lambda: any(s.plan_id == plan_id for s in self.status),
+                                       min(1.0, max(deadline - time.monotonic(), 0.0)), "report")
+                return
+            except GraphTimeout:
+                if time.monotonic() >= deadline:
+                    raise GraphTimeout(f"hybrid_controller reporting plan {plan_id}: nothing within 10 s") from None
 
     def send_state(self, tick: int, positions, tactile) -> None:
         """Publish one tick's state (stamp tick ms): positions in JOINT_NAMES order [rad], tactile (3,) [N]."""

@@ -98,6 +98,7 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
             for name in RECOGNITION_NODES:
                 launcher.start(name)
             client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], 60.0)
+            client.refuse_twins(RECOGNITION_NODES)
             progress(f"replay: recognition nodes up; playing {bag} at {rate}x")
             launcher.start("player", {"bag": str(bag.resolve()), "rate": rate, "topics": list(REPLAYED_TOPICS),
                                       "wait_for_subscribers_s": 10.0})
