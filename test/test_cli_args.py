@@ -6,9 +6,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from process_tree import children
 
 from pbd_grasp.cli import main
+from pbd_grasp.procfs import children
 
 NOT_SQLITE = Path(__file__)  # this file: not a database
 

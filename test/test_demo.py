@@ -13,10 +13,10 @@ import time
 from pathlib import Path
 
 import pytest
-from process_tree import alive, children
 
 from pbd_grasp.demo_outputs import topic_counts
 from pbd_grasp.nodes.cell_node import parse_published
+from pbd_grasp.procfs import alive, children
 from pbd_grasp.resources import share_path
 
 DEMO_TIMEOUT_S = 600

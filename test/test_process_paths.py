@@ -12,10 +12,10 @@ import time
 from pathlib import Path
 
 import pytest
-from process_tree import alive, children
 
 from pbd_grasp.bag import read_metadata
 from pbd_grasp.demo_outputs import topic_counts
+from pbd_grasp.procfs import alive, children
 from pbd_grasp.resources import share_path
 
 REPO = Path(__file__).resolve().parent.parent

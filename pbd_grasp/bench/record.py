@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from pbd_grasp import argtypes as _args
+from pbd_grasp import procfs
 
 GOAL_MSG_PER_S = 20_000
 
@@ -29,11 +30,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--image-hz", type=_args.number(0.0, 100.0), default=30.0, help="VGA images [Hz] (0 = none)")
     parser.add_argument("--seconds", type=_args.number(1.0, 600.0), default=5.0, help="length of each step [s]")
     parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
-
-
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _bag_counts(bag: Path) -> dict[str, int]:
@@ -56,10 +52,10 @@ def _step(launcher, client, folder: Path, n_topics: int, args) -> dict:
     client.spin_for(1.0)
     traffic = launcher.run(f"traffic_{n_topics}", [sys.executable, "-m", "pbd_grasp.graph.bench_traffic", str(n_topics),
                                                    str(args.rate_hz), str(args.image_hz), str(args.seconds)])
-    cpu0, t0 = _cpu_s(recorder.popen.pid), time.monotonic()
+    cpu0, t0 = procfs.cpu_s(recorder.popen.pid), time.monotonic()
     traffic.popen.wait(args.seconds + 120.0)
     wall = time.monotonic() - t0
-    cpu = _cpu_s(recorder.popen.pid) - cpu0
+    cpu = procfs.cpu_s(recorder.popen.pid) - cpu0
     launcher.stop(recorder, timeout_s=30.0)
     sent = json.loads(traffic.tail(1))["sent"]
     got = _bag_counts(bag)

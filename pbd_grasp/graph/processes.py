@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pbd_grasp import procfs
 from pbd_grasp.resources import config_path, share_dir
 
 
@@ -186,10 +187,9 @@ class ProcessWatch:
 
 def _stopped(process: NodeProcess) -> bool:
     try:
-        stat = Path(f"/proc/{process.popen.pid}/stat").read_text()
+        return procfs.state(process.popen.pid) in ("T", "t")
     except OSError:
         return False
-    return stat.rsplit(")", 1)[1].split()[0] in ("T", "t")
 
 
 # Domains `private_domain` picks from: clear of the default 0 and of the test suite's 30-200.
