@@ -8,6 +8,8 @@ hand_sim:
     resend_s: 0.02           # re-send the current state this often while its command is missing [s]
                              # (< tick_timeout_s: a lost state or command is re-sent before it times out)
     camera_rate_hz: 1.0      # /camera/image_raw while no episode runs (rendering ~10-30 ms); 0 = off
+    markers_rate_hz: 30.0    # /scene/markers during an episode, per second of simulated time (and on every
+                             # scene or controller phase change); 0 = no markers
     camera_width: 640
     camera_height: 480
     snapshot_dir: ""         # if set: a PNG of every final grasp (paper Fig. 6), <plan_id>.png

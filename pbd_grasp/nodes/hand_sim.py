@@ -7,6 +7,13 @@ pbd_grasp.lockstep runs at 1 kHz of simulated time (`realtime:=true` paces it to
 plan.duration; the result (outcome, quality, contacts) goes out on /grasp/result. The 1 kHz path runs on
 a FastLane (pbd_grasp.ros.lockstep_io); services, the camera timer and the rest on the executor.
 Camera images (/camera/image_raw, /camera/camera_info) are rendered at camera_rate_hz while idle.
+/scene/markers (visualization_msgs/MarkerArray, frame world, pbd_grasp.viz.markers) shows the table,
+the objects, the hand's links, the contacts with their forces and the current plan's approach: every
+1 / markers_rate_hz of simulated time during an episode, at its start and end, on every controller
+phase change and on every scene change. Each message holds the whole scene (a viewer that jumps in a
+bag still sees it) and deletes what is gone; it is built only when due, after the next state went
+out (lockstep) or while the state is held for its release (real time), as CDR bytes
+(pbd_grasp.viz.cdr: ~0.2-0.4 ms for 45-75 markers; /diagnostics reports the mean and the largest).
 Bad requests are refused with the reason (logged once); bad commands are dropped, counted and reported
 in /diagnostics (the last good command is held).
 """
@@ -18,9 +25,10 @@ from pathlib import Path
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
-from pbd_grasp_msgs.msg import Contact, GraspPlan, GraspResult, HandCommand
+from pbd_grasp_msgs.msg import Contact, ControllerStatus, GraspPlan, GraspResult, HandCommand
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
 from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp import limits, lockstep
 from pbd_grasp.execution import approach_object
@@ -30,8 +38,10 @@ from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
 from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
 from pbd_grasp.ros.parameters import declare
-from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP, STATUS
+from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP, MARKERS, STATUS, reader
 from pbd_grasp.sim import HandSimulator, SimParams
+from pbd_grasp.viz.cdr import encode_marker_array
+from pbd_grasp.viz.markers import MarkerClock, MarkerStream, SceneMarkers, plan_markers
 from pbd_grasp.vocabulary import (
     FAILED,
     HAND_DOF_NAMES,
@@ -45,6 +55,7 @@ from pbd_grasp.vocabulary import (
 )
 
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics while the node runs [s]
+MARKER_BUDGET_S = 0.001  # real time: markers only while the held state's release is this far off [s]
 
 
 def command_order(names) -> tuple[int, ...] | None:
@@ -79,6 +90,8 @@ class HandSimNode(CellNode):
         self.image_pub = self.create_publisher(Image, "/camera/image_raw", CAMERA)
         self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", CAMERA)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
+        self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", MARKERS)
+        self.create_subscription(ControllerStatus, "/controller/status", self._on_status, reader(STATUS))
         self.cmd_sub = self.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
         self.create_service(ResetScene, "/hand_sim/reset_scene", self._reset_scene)
         self.create_service(MoveObject, "/hand_sim/move_object", self._move_object)
@@ -94,6 +107,14 @@ class HandSimNode(CellNode):
         self._errors = RateLimitedLog(self.get_logger())
         self._torque = np.zeros(4)
         self._episode_wall = 0.0
+        self._scene_markers = SceneMarkers(self.sim.model)
+        self._marker_stream = MarkerStream()
+        self._marker_clock = MarkerClock(p["markers_rate_hz"])
+        self._plan_markers: list = []  # the current plan's approach and believed pose
+        self._contacts_valid = False  # the simulator's contact list belongs to its current state
+        self._phase = ""  # the controller's last reported phase of this episode
+        self.marker_cost_s = [0, 0.0, 0.0]  # marker messages, their total and largest build time [s]
+        self._marker_clock.request()
         self.get_logger().info(f"hand_sim ready: {self.sim.names} ({self.sim.variant})")
 
     # ------------------------------------------------------------------ parameters
@@ -109,6 +130,9 @@ class HandSimNode(CellNode):
             self._start_camera()
         elif name == "snapshot_dir":
             self._writable_snapshot_dir(value)
+        elif name == "markers_rate_hz":
+            self._marker_clock = MarkerClock(value)
+            self._marker_clock.restart(self.sim.tick)
 
     def _writable_snapshot_dir(self, folder: str) -> None:
         if folder:
@@ -144,6 +168,7 @@ class HandSimNode(CellNode):
             self._abort("scene reset")
             self.sim.reset(objects, req.variant or self.sim.variant, req.target or None)
             self.objects = objects
+            self._scene_changed(plan_markers=[])
         except ValueError as exc:
             return self._refuse("reset_scene", res, exc)
         res.success, res.message = True, f"scene {self.sim.names}, target {self.sim.target}"
@@ -158,6 +183,7 @@ class HandSimNode(CellNode):
             self.sim.validate(moved, self.sim.variant, self.sim.target)
             self.sim.move_object(req.object_name, pose)
             self.objects = moved
+            self._scene_changed()
         except ValueError as exc:
             return self._refuse("move_object", res, exc)
         res.success, res.message = True, f"{req.object_name} at {pose}"
@@ -176,6 +202,7 @@ class HandSimNode(CellNode):
         res.hand_pose = Pose(position=Point(x=float(pos[0]), y=float(pos[1]), z=float(pos[2])),
                              orientation=Quaternion(w=float(quat[0]), x=float(quat[1]), y=float(quat[2]),
                                                     z=float(quat[3])))
+        self._scene_changed(contacts_valid=True)
         res.success, res.outcome = outcome == PLACED, outcome
         res.message = "placed just before contact" if res.success else self.sim.placement_message
         return res
@@ -192,6 +219,10 @@ class HandSimNode(CellNode):
             placed = approach_object(self.sim, plan)
         except ValueError as exc:
             return self._refuse("execute_grasp", res, exc, "accepted")
+        label = f"{plan.scheme.barrett_grasp} on {plan.object_name} ({plan_msg.approach_source or 'plan'})"
+        self._scene_changed(plan_markers=plan_markers(plan.object_name, variant, plan.approach, plan.object_pose,
+                                                      label), contacts_valid=True)
+        self._phase = ""
         self.plan = plan_msg
         self._episode_wall = time.perf_counter()
         res.accepted = True
@@ -202,6 +233,7 @@ class HandSimNode(CellNode):
         self.pacer.settings = self._pacer_settings()
         self._torque[:] = 0.0
         self.pacer.begin(int(round(plan.scheme.duration_s / TICK_S)))
+        self._marker_clock.restart(self.sim.tick)
         self.episode_pub.publish(plan_msg)
         self._publish_state(self.sim.state())
         res.message = f"episode '{plan_msg.plan_id}' started: {self.pacer.n_ticks} ticks"
@@ -247,6 +279,7 @@ class HandSimNode(CellNode):
             self._finish(None, "")
         elif action == lockstep.PUBLISH:
             self._publish_state(state)
+        self.markers_if_due()  # after the state went out (or while it is held): overlaps the controller
 
     def poll(self) -> None:
         """The time-driven part of the loop, run after every wake-up (pbd_grasp.lockstep.Pacer.poll)."""
@@ -292,6 +325,7 @@ class HandSimNode(CellNode):
         result.timeouts = pacer.timeouts
         set_stamp(result.header.stamp, state.tick * TICK_NS)
         self.result_pub.publish(result)
+        self._marker_clock.request()
         late = f", {pacer.late_ticks} late ticks (> {lockstep.LATE_S * 1e3} ms)" if pacer.settings.realtime else ""
         self.get_logger().info(f"episode '{plan.plan_id}': {outcome} (epsilon {result.epsilon_l1:.4f}, "
                                f"{pacer.timeouts} tick timeouts, {pacer.resends} state re-sends{late}) {message}")
@@ -315,10 +349,52 @@ class HandSimNode(CellNode):
             ("plan_id", self.plan.plan_id if self.plan is not None else ""), ("tick", pacer.tick),
             ("rejected_commands", self.rejected), ("last_rejection", self.last_rejection),
             ("stale_commands", pacer.stale_commands), ("future_commands", pacer.future_commands),
-            ("tick_timeouts", pacer.timeouts), ("state_resends", pacer.resends))]
+            ("tick_timeouts", pacer.timeouts), ("state_resends", pacer.resends),
+            ("marker_messages", self.marker_cost_s[0]),
+            ("marker_build_mean_ms", round(1e3 * self.marker_cost_s[1] / max(self.marker_cost_s[0], 1), 3)),
+            ("marker_build_max_ms", round(1e3 * self.marker_cost_s[2], 3)))]
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(diag)
+
+    # ------------------------------------------------------------------ markers
+    def _scene_changed(self, plan_markers: list | None = None, contacts_valid: bool = False) -> None:
+        """The scene (or the plan) changed: markers are due at once; a new model gets new markers."""
+        if self._scene_markers.model is not self.sim.model:
+            self._scene_markers = SceneMarkers(self.sim.model)
+        if plan_markers is not None:
+            self._plan_markers = plan_markers
+        self._contacts_valid = contacts_valid
+        self._marker_clock.request()
+
+    def _on_status(self, msg: ControllerStatus) -> None:
+        """A controller phase change within the episode makes markers due."""
+        if self.plan is not None and msg.plan_id == self.plan.plan_id and msg.phase != self._phase:
+            self._phase = msg.phase
+            self._marker_clock.request()
+
+    def markers_if_due(self) -> None:
+        """Publish /scene/markers when due (never when a real-time release is nearer than
+        MARKER_BUDGET_S: then at the next chance)."""
+        running = self.plan is not None
+        tick = self.sim.tick
+        if not self._marker_clock.due(tick):
+            return
+        if running and self.pacer.settings.realtime and not (
+                self.pacer.holding and self.pacer.wait_s() > MARKER_BUDGET_S):
+            return
+        start = time.perf_counter()
+        stamp = tick * TICK_NS
+        markers = self._scene_markers.markers(self.sim.data, stamp)
+        if running or self._contacts_valid:
+            markers += self._scene_markers.contacts(self.sim.data, stamp)
+        for m in self._plan_markers:
+            m.stamp_ns = stamp
+        self.markers_pub.publish(encode_marker_array(self._marker_stream.update(markers + self._plan_markers)))
+        self._marker_clock.sent(tick)
+        cost = self.marker_cost_s
+        spent = time.perf_counter() - start
+        cost[0], cost[1], cost[2] = cost[0] + 1, cost[1] + spent, max(cost[2], spent)
 
     # ------------------------------------------------------------------ camera
     def _publish_camera(self) -> None:
@@ -353,6 +429,7 @@ def _fast_lane_spin(node: HandSimNode, executor):
         else:
             lane.spin_once(node.pacer.wait_s(), paced=node.pacer.holding)
             node.poll()
+        node.markers_if_due()
 
     return spin
 

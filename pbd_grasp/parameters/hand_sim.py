@@ -32,6 +32,8 @@ SCHEMA = Schema("hand_sim", [
               "s", 0.0, 0.01, dynamic=True),
     Parameter("camera_rate_hz", 1.0, "rate of /camera/image_raw while no episode runs (0 = off)", "Hz",
               0.0, 60.0, dynamic=True),
+    Parameter("markers_rate_hz", 30.0, "rate of /scene/markers during an episode, in simulated time (also "
+              "on every scene and controller phase change; 0 = no markers)", "Hz", 0.0, 1000.0, dynamic=True),
     Parameter("camera_width", 640, "camera image width", "px", 16, 4096, dynamic=True),
     Parameter("camera_height", 480, "camera image height", "px", 16, 4096, dynamic=True),
     Parameter("snapshot_dir", "", "folder for a PNG of every final grasp, <plan_id>.png ('' = none)",

@@ -24,6 +24,9 @@ LATCHED = reliable(1, transient_local=True)
 STREAM = reliable(1000, transient_local=True)  # glove: 10 s of the 100 Hz stream
 CAMERA = reliable(10, transient_local=True)  # images (0.9 MB each): 10 s at the idle rate of 1 Hz
 STATUS = reliable(100, transient_local=True)  # controller status and diagnostics: 10 s at 10 Hz
+# /scene/markers (~10-20 kB each, 30 Hz of simulated time, ~90/s of wall time in lockstep): a history
+# of ~1 s for a recorder busy with an image; a viewer that joins gets the latest scene.
+MARKERS = reliable(100, transient_local=True)
 
 
 def reader(profile: QoSProfile) -> QoSProfile:

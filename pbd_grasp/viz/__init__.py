@@ -1,0 +1,3 @@
+"""Looking at the cell: ROS markers of the MuJoCo scene (markers), their CDR encoding (cdr), an offline
+bag of grasps (grasp_bag), a MuJoCo rendering of markers (render), and the plain side of the Foxglove
+WebSocket bridge and of a protocol client (foxglove_server, foxglove_client). Plain Python: no rclpy."""
