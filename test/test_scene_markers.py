@@ -18,10 +18,10 @@ from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.qos import MARKERS, reader
 from pbd_grasp.sim import HandSimulator, SimParams
+from pbd_grasp.vision.recognizer import Detection
 from pbd_grasp.viz.cdr import encode_marker_array
 from pbd_grasp.viz.markers import (
     DELETE,
-    Detection,
     MarkerClock,
     MarkerSpec,
     MarkerStream,
@@ -67,7 +67,8 @@ def test_encoded_markers_decode_to_the_same_fields_with_rclpy_and_mcap_ros2(vari
     specs = markers.markers(sim.data, 1_234_567_890) + markers.contacts(sim.data, 1_234_567_890)
     specs += plan_markers("rice_box", variant, Approach(0.3, 0.2, 0.1), TablePose(0.0, 0.1, 0.2), "wrap on rice_box",
                           1_234_567_890)
-    specs += detection_markers("after", [Detection("mug", TablePose(0.1, 0.1, 1.0), True, 0.9)], 1_234_567_890)
+    mug = Detection("mug", TablePose(0.1, 0.1, 1.0), 2 * math.pi, 0.9, 1.0)
+    specs += detection_markers("after", [mug], 1_234_567_890)
     specs.append(MarkerSpec("gone", 7, action=DELETE, stamp_ns=1_234_567_890))
     data = encode_marker_array(specs)
     ros = deserialize_message(data, MarkerArray)

@@ -6,7 +6,10 @@ the first image stamped at or after the phase's stamp (pbd_grasp.vision, RFCH) a
 (ObjectDetectionArray, transient-local); on 'after' it compares with the 'before' snapshot and
 publishes /demo/event (DemonstrationEvent with the latest human grasp). The service
 /object_recognizer/recognize (RecognizeObjects) does the same on the latest image. Bad images
-(wrong encoding, size, empty) are logged and dropped; the node keeps running.
+(wrong encoding, size, empty) are logged and dropped; the node keeps running. The recognized poses
+of the 'before' and 'after' snapshots also go out as markers on /scene/markers (namespaces
+recognized/before, recognized/after; pbd_grasp.viz.markers.detection_markers), the 'after' message
+with the 'before' poses beside it.
 """
 from __future__ import annotations
 
@@ -16,14 +19,17 @@ import numpy as np
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, HumanGrasp, ObjectDetection, ObjectDetectionArray
 from pbd_grasp_msgs.srv import RecognizeObjects
 from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.parameters.object_recognizer import SCHEMA
 from pbd_grasp.resources import share_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.parameters import declare
-from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, reader
+from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, MARKERS, reader
 from pbd_grasp.vision import Recognizer, RfchModel, which_moved
+from pbd_grasp.viz.cdr import encode_marker_array
+from pbd_grasp.viz.markers import MarkerStream, detection_markers
 from pbd_grasp.vocabulary import stamp_ns
 
 SNAPSHOTS = (DemoPhase.BEFORE, DemoPhase.AFTER, "")
@@ -57,6 +63,9 @@ class ObjectRecognizerNode(CellNode):
         self._human = HumanGrasp()
         self.detections_pub = self.create_publisher(ObjectDetectionArray, "/objects/detections", LATCHED)
         self.event_pub = self.create_publisher(DemonstrationEvent, "/demo/event", EVENTS)
+        self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", MARKERS)
+        self._marker_stream = MarkerStream()
+        self._before_markers: list = []
         self.create_subscription(Image, "/camera/image_raw", self._on_image, reader(CAMERA))
         self.create_subscription(CameraInfo, "/camera/camera_info", self._on_info, reader(CAMERA))
         self.create_subscription(DemoPhase, "/demo/phase", self._on_phase, EVENTS)
@@ -126,12 +135,25 @@ class ObjectRecognizerNode(CellNode):
                                           phi_defined=d.phi_defined, score=d.score) for d in detections]
         self.detections_pub.publish(out)
         message = f"{len(detections)} objects: {', '.join(d.name for d in detections)}"
+        if snapshot in (DemoPhase.BEFORE, DemoPhase.AFTER):
+            self._publish_markers(snapshot, detections, stamp_ns(msg.header.stamp))
         if snapshot == DemoPhase.BEFORE:
             self._before = detections
         elif snapshot == DemoPhase.AFTER:
             message += "; " + self._publish_event(msg, detections)
         self.get_logger().info(f"{snapshot or 'snapshot'}: {message} ({out.processing_time * 1e3:.1f} ms)")
         return out, message
+
+    def _publish_markers(self, snapshot: str, detections, stamp: int) -> None:
+        """The recognized poses of `snapshot` (and, after, the 'before' ones) on /scene/markers."""
+        markers = detection_markers(snapshot, detections, stamp)
+        if snapshot == DemoPhase.BEFORE:
+            self._before_markers = markers
+        else:
+            for m in self._before_markers:
+                m.stamp_ns = stamp
+            markers = self._before_markers + markers
+        self.markers_pub.publish(encode_marker_array(self._marker_stream.update(markers)))
 
     def _publish_event(self, msg: Image, after) -> str:
         if self._before is None:

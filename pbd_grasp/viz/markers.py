@@ -258,18 +258,9 @@ def plan_markers(object_name: str, variant: str, approach: Approach, believed: T
     ]
 
 
-@dataclass
-class Detection:
-    """A recognized object: name, pose on the table, whether its rotation is defined, score [0, 1]."""
-
-    name: str
-    pose: TablePose
-    phi_defined: bool = True
-    score: float = 1.0
-
-
-def detection_markers(snapshot: str, detections: list[Detection], stamp_ns: int = 0) -> list[MarkerSpec]:
-    """Recognized poses of one snapshot ('before' or 'after', namespace `recognized/<snapshot>`):
+def detection_markers(snapshot: str, detections, stamp_ns: int = 0) -> list[MarkerSpec]:
+    """Recognized poses of one snapshot ('before' or 'after', namespace `recognized/<snapshot>`) of
+    `detections` (pbd_grasp.vision.Detection or anything with name, pose, phi_defined and score):
     per object a disc on the table, an arrow along its phi (when defined) and a label; ids stable
     per object name (its index in the sorted names)."""
     rgba = SNAPSHOT_RGBA.get(snapshot, (0.7, 0.7, 0.7, 0.8))
