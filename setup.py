@@ -14,6 +14,7 @@ NODES = (
     "hand_sim",
     "recorder",
     "player",
+    "foxglove_bridge",
 )
 
 
