@@ -8,7 +8,7 @@ received (raw subscriptions: nothing is decoded), log time = receive time. The g
 discover_s; a ROS subscription exists only while some client subscribes to its channel. It never
 slows the cell down: best-effort readers (a reliable writer never waits for or re-sends to the
 bridge), except on topics whose every publisher is reliable transient-local (plans, detections,
-markers: the latest ones reach a viewer that joins late), messages taken from one rcl wait set
+episodes: the latest ones reach a viewer that joins late), messages taken from one rcl wait set
 (pbd_grasp.ros.lockstep_io.FastLane, not the executor's per-message wait-set rebuild), and at most
 max_rate_hz messages per topic forwarded. Parameters: config/foxglove_bridge.yaml.
 """

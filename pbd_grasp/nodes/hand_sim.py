@@ -10,9 +10,10 @@ Camera images (/camera/image_raw, /camera/camera_info) are rendered at camera_ra
 /scene/markers (visualization_msgs/MarkerArray, frame world, pbd_grasp.viz.markers) shows the table,
 the objects, the hand's links, the contacts with their forces and the current plan's approach: every
 1 / markers_rate_hz of simulated time during an episode, at its start and end, on every controller
-phase change and on every scene change. Each message holds the whole scene (a viewer that jumps in a
-bag still sees it) and deletes what is gone; it is built only when due, after the next state went
-out (lockstep) or while the state is held for its release (real time), as CDR bytes
+phase change and on every scene change, and once a second while idle. Each message holds the whole
+scene (a viewer that jumps in a bag still sees it) and deletes what is gone; it is built only when
+due, after the next state went out (lockstep) or while the state is held for its release (real
+time), as CDR bytes
 (pbd_grasp.viz.cdr: ~0.2-0.4 ms for 45-75 markers; /diagnostics reports the mean and the largest).
 Bad requests are refused with the reason (logged once); bad commands are dropped, counted and reported
 in /diagnostics (the last good command is held).
@@ -56,6 +57,7 @@ from pbd_grasp.vocabulary import (
 
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics while the node runs [s]
 MARKER_BUDGET_S = 0.001  # real time: markers only while the held state's release is this far off [s]
+IDLE_MARKERS_S = 1.0  # while idle the scene is re-sent this often (a viewer that joins sees it) [s]
 
 
 def command_order(names) -> tuple[int, ...] | None:
@@ -114,6 +116,7 @@ class HandSimNode(CellNode):
         self._contacts_valid = False  # the simulator's contact list belongs to its current state
         self._phase = ""  # the controller's last reported phase of this episode
         self.marker_cost_s = [0, 0.0, 0.0]  # marker messages, their total and largest build time [s]
+        self._marker_wall_s = 0.0  # time.monotonic() of the last markers [s]
         self._marker_clock.request()
         self.get_logger().info(f"hand_sim ready: {self.sim.names} ({self.sim.variant})")
 
@@ -378,8 +381,10 @@ class HandSimNode(CellNode):
         MARKER_BUDGET_S: then at the next chance)."""
         running = self.plan is not None
         tick = self.sim.tick
-        if not self._marker_clock.due(tick):
-            return
+        idle_due = not running and self._marker_clock.period_ticks and \
+            time.monotonic() - self._marker_wall_s >= IDLE_MARKERS_S
+        if not (self._marker_clock.due(tick) or idle_due) or not self.markers_pub.get_subscription_count():
+            return  # nobody listens (yet): a request stays pending
         if running and self.pacer.settings.realtime and not (
                 self.pacer.holding and self.pacer.wait_s() > MARKER_BUDGET_S):
             return
@@ -392,6 +397,7 @@ class HandSimNode(CellNode):
             m.stamp_ns = stamp
         self.markers_pub.publish(encode_marker_array(self._marker_stream.update(markers + self._plan_markers)))
         self._marker_clock.sent(tick)
+        self._marker_wall_s = time.monotonic()
         cost = self.marker_cost_s
         spent = time.perf_counter() - start
         cost[0], cost[1], cost[2] = cost[0] + 1, cost[1] + spent, max(cost[2], spent)

@@ -25,8 +25,11 @@ STREAM = reliable(1000, transient_local=True)  # glove: 10 s of the 100 Hz strea
 CAMERA = reliable(10, transient_local=True)  # images (0.9 MB each): 10 s at the idle rate of 1 Hz
 STATUS = reliable(100, transient_local=True)  # controller status and diagnostics: 10 s at 10 Hz
 # /scene/markers (~10-20 kB each, 30 Hz of simulated time, ~90/s of wall time in lockstep): a history
-# of ~1 s for a recorder busy with an image; a viewer that joins gets the latest scene.
-MARKERS = reliable(100, transient_local=True)
+# of ~1 s for a recorder busy with an image. Volatile: the markers are published as serialized bytes
+# (pbd_grasp.viz.cdr), and a transient-local writer of serialized bytes (rmw_fastrtps, Jazzy) never
+# delivers its history to a late joiner and stops the joining participant's service calls too; hand_sim
+# re-sends the scene every second while idle instead.
+MARKERS = reliable(100)
 
 
 def reader(profile: QoSProfile) -> QoSProfile:
