@@ -9,6 +9,9 @@ counts a tick late when its command arrives more than 0.5 ms after its release t
 (`late_fraction`); `release_late_fraction` counts the ticks whose state went out more than 0.5 ms
 after their due time (the simulated clock's jitter against the wall clock).
 Goals (issue 4): lockstep >= 2,000 steps/s; real-time 1,000 Hz with < 0.5 % late ticks.
+`--bridge` runs the same loop with a live viewer on it (pbd_grasp.graph.viewer: the foxglove_bridge
+node and a Foxglove WebSocket client subscribed to every topic) and reports their CPU use: run it
+with and without to see what watching the cell costs the 1 kHz lane.
 """
 from __future__ import annotations
 
@@ -25,6 +28,9 @@ from pbd_grasp.vocabulary import PLACED, TICK_S, Approach, ObjectPlacement, Tabl
 
 GOALS = {"lockstep_steps_per_s": 2000.0, "realtime_rate_hz": 1000.0, "realtime_late_fraction": 0.005}
 FLOOR_S = 5.0  # longest run of each machine-floor loop [s]
+# --bridge: the client subscribes before the loop runs to at least these many topics (/clock,
+# /hand/joint_states, /hand/tactile, /hand/episode, /hand/effort_command, /controller/status, /diagnostics)
+VIEWED_TOPICS = 7
 
 
 def add_arguments(parser) -> None:
@@ -37,6 +43,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--png", default="out/bench/loop_latency.png",
                         help="histogram of the command latency per mode ('' = none)")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a private random one)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="with foxglove_bridge and a Foxglove client subscribed to every topic")
+    parser.add_argument("--bridge-rate", type=float, default=None,
+                        help="the bridge's max_rate_hz (default config/foxglove_bridge.yaml: 100)")
 
 
 def machine_floor(seconds: float) -> dict:
@@ -136,6 +146,7 @@ def run(args) -> dict:
     from pbd_grasp.graph.client import GraphClient
     from pbd_grasp.graph.loop_peer import LockstepPeer
     from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+    from pbd_grasp.graph.viewer import LiveViewer
     from pbd_grasp.sim import HandSimulator
 
     sim = HandSimulator([ObjectPlacement(args.object, TablePose(0.0, 0.0))])
@@ -152,13 +163,23 @@ def run(args) -> dict:
         peer = LockstepPeer(client, args.spin_s)
         peer.wait_for_controller()
         peer.start_episode("bench", preshape)
+        viewer = None
+        if args.bridge:
+            viewer = LiveViewer(launcher, args.bridge_rate)
+            result["bridge_topics"] = viewer.wait_subscribed(VIEWED_TOPICS)
         tick0 = 0
         for mode in ("lockstep", "realtime"):
             if args.mode in (mode, "both"):
+                cpu = viewer.cpu_s() if viewer else {}
                 stats, latencies[mode] = _loop(peer, sim, args.seconds, mode == "realtime", tick0)
+                if viewer:
+                    stats["viewer_cpu_percent"] = {k: round(100 * (v - cpu[k]) / stats["wall_s"], 1)
+                                                   for k, v in viewer.cpu_s().items()}
                 tick0 += stats["ticks"]
                 result[mode] = stats
                 client.watch.check()
+        if viewer:
+            result["bridge_client_received"] = viewer.stop().get("counts", {})
     if "lockstep" in result:
         result["lockstep_steps_per_s"] = result["lockstep"]["rate_hz"]
         result["lockstep_goal_met"] = result["lockstep_steps_per_s"] >= GOALS["lockstep_steps_per_s"]

@@ -23,6 +23,9 @@ def register(subparsers) -> None:
     mode.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop to the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run the 1 kHz loop as fast as it goes (default)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default out/demo-<time>)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
+                             "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
 
@@ -37,7 +40,8 @@ def run(args) -> int:
     progress = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else \
         (lambda line: print(line, flush=True))
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
-                       seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress)
+                       seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
+                       bridge=args.bridge)
     try:
         report = run_demo(opts)
     except NodeDied as exc:

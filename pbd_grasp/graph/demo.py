@@ -21,6 +21,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import GraphClient
 from pbd_grasp.graph.processes import Launcher, ProcessWatch
+from pbd_grasp.parameters import schema_of
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
@@ -31,6 +32,7 @@ NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_classifier
          "object_recognizer", "grasp_mapper")
 SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
             "/glove/start_demonstration")
+BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
 UNRECORDED_TOPICS = r"/rosout|/parameter_events"
 
@@ -47,6 +49,7 @@ class DemoOptions:
     out_dir: Path = Path("out/demo")
     variant: str | None = None
     progress: Callable[[str], None] = print
+    bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
 
 
 @dataclass
@@ -253,6 +256,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
+        if opts.bridge:
+            launcher.start(BRIDGE)
+            opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
+                          "(layout config/foxglove_layout.json)")
         cell = Cell(launcher)
         cell.progress = opts.progress
         up_s = config["timeouts_s"]["graph_up"]
@@ -272,6 +279,11 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         _stop_recorder_last(launcher)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report
+
+
+def bridge_port() -> int:
+    """The port of config/foxglove_bridge.yaml."""
+    return schema_of(BRIDGE).load()["port"]
 
 
 def _stop_recorder_last(launcher: Launcher) -> None:

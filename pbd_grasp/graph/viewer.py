@@ -1,0 +1,88 @@
+"""A live viewer on the graph, as a load to measure: the foxglove_bridge node plus a Foxglove WebSocket
+client (pbd_grasp.viz.foxglove_client, its own process) subscribed to every topic the bridge serves,
+the way the Foxglove app with a full layout loads the cell. `pbd-grasp bench loop --bridge` runs its
+loop with one and reports the two processes' CPU time."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+from pbd_grasp.graph.processes import Launcher, NodeProcess
+
+_TICKS_PER_S = os.sysconf("SC_CLK_TCK")
+
+
+def free_port() -> int:
+    """A TCP port free on localhost now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def cpu_s(pid: int) -> float:
+    """CPU time (user + system) a process has used so far [s] (0 when it is gone)."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / _TICKS_PER_S
+
+
+class LiveViewer:
+    """foxglove_bridge (started by `launcher`, with its environment) and a client on every topic.
+
+    Args:
+        launcher: starts the bridge (its domain and log folder).
+        max_rate_hz: the bridge's per-topic forwarding limit (config/foxglove_bridge.yaml's by default).
+    """
+
+    def __init__(self, launcher: Launcher, max_rate_hz: float | None = None) -> None:
+        self.port = free_port()
+        params = {"port": self.port} | ({} if max_rate_hz is None else {"max_rate_hz": float(max_rate_hz)})
+        self.bridge: NodeProcess = launcher.start("foxglove_bridge", params)
+        self._env = dict(launcher.env if launcher.env is not None else os.environ)
+        self._log = open(launcher.log_dir / "foxglove_client.log", "w+")
+        self.client = subprocess.Popen(
+            [sys.executable, "-m", "pbd_grasp.viz.foxglove_client", "--url", f"ws://127.0.0.1:{self.port}",
+             "--seconds", "86400"], stdout=self._log, stderr=subprocess.STDOUT, env=self._env)
+        self.subscribed = 0
+
+    def wait_subscribed(self, topics: int, timeout_s: float = 30.0) -> int:
+        """Wait until the client subscribed to at least `topics` channels (retrying its connection
+        until the bridge listens); returns how many."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.client.poll() is not None:  # the bridge did not listen yet: connect again
+                time.sleep(0.5)
+                self.client = subprocess.Popen(self.client.args, stdout=self._log, stderr=subprocess.STDOUT,
+                                               env=self._env)
+            self._log.seek(0)
+            counts = [int(line.split()[1]) for line in self._log.read().splitlines() if line.startswith("SUBSCRIBED")]
+            self.subscribed = max(counts, default=0)
+            if self.subscribed >= topics:
+                return self.subscribed
+            time.sleep(0.2)
+        raise TimeoutError(f"the Foxglove client subscribed to {self.subscribed} of {topics} topics "
+                           f"within {timeout_s} s")
+
+    def cpu_s(self) -> dict[str, float]:
+        """CPU time used so far [s] by the bridge and by the client."""
+        return {"bridge": cpu_s(self.bridge.popen.pid), "client": cpu_s(self.client.pid)}
+
+    def stop(self) -> dict:
+        """Stop the client (its summary: what arrived per topic) and leave the bridge to the launcher."""
+        if self.client.poll() is None:
+            self.client.send_signal(signal.SIGTERM)
+            try:
+                self.client.wait(10.0)
+            except subprocess.TimeoutExpired:
+                self.client.kill()
+        self._log.seek(0)
+        lines = [line for line in self._log.read().splitlines() if line.startswith("{")]
+        self._log.close()
+        return json.loads(lines[-1]) if lines else {}
