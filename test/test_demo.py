@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pbd_grasp.demo_outputs import topic_counts
@@ -65,6 +66,102 @@ def test_bag_holds_every_message_every_node_published(demo_run):
                   "/camera/image_raw", "/grasp/human", "/demo/event", "/grasp/plan", "/grasp/result"):
         assert published.get(topic, 0) > 0, f"no node reported publishing {topic}"
     assert {t: in_bag.get(t, 0) for t in published} == published
+
+
+def _decoded(bag: Path):
+    """Every message of the bag decoded by the mcap library's ROS 2 decoder (not this project's
+    code): (topic, log time [ns], message)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = []
+    for path in sorted(bag.glob("*.mcap")):
+        with open(path, "rb") as stream:
+            for _, channel, message, decoded in make_reader(stream, decoder_factories=[DecoderFactory()]) \
+                    .iter_decoded_messages():
+                out.append((channel.topic, message.log_time, decoded))
+    return out
+
+
+def _xyz(p):
+    return np.array([p.x, p.y, p.z])
+
+
+def test_the_bag_shows_the_grasp_as_markers_at_the_simulated_poses(demo_run):
+    """/scene/markers holds the hand, the target and >= 3 contacts during the hold phase; its poses
+    at the episode's start are those of the placed hand in a re-simulation, its last contacts those
+    of the GraspResult."""
+    from pbd_grasp.execution import approach_object
+    from pbd_grasp.graph.demo import load_demo_config
+    from pbd_grasp.parameters.hand_sim import SCHEMA
+    from pbd_grasp.ros.messages import plan_from_msg
+    from pbd_grasp.sim import HandSimulator, SimParams
+    from pbd_grasp.vocabulary import HOLDING, ObjectPlacement, TablePose, stamp_ns
+
+    out, done = demo_run
+    assert done.returncode == 0, done.stderr
+    messages = _decoded(out / "bag")  # every message of every topic decodes
+    assert len(messages) == sum(topic_counts(out / "bag").values())
+    by_topic: dict[str, list] = {}
+    for topic, _, msg in messages:
+        by_topic.setdefault(topic, []).append(msg)
+    plan, result = by_topic["/hand/episode"][-1], by_topic["/grasp/result"][-1]
+    holding = [stamp_ns(s.header.stamp) for s in by_topic["/controller/status"]
+               if s.plan_id == plan.plan_id and s.phase == HOLDING]
+    assert holding, "the controller never held the grasp"
+    target = f"object/{plan.object_name}"
+    held = [m for m in by_topic["/scene/markers"] if m.markers and holding[0] <= stamp_ns(m.markers[0].header.stamp)
+            <= holding[-1] and any(k.ns == "plan/approach" for k in m.markers)]
+    assert held, "no markers during the hold phase"
+    for m in held:
+        namespaces = [k.ns for k in m.markers if k.action == 0]
+        assert any(ns.startswith("hand/") for ns in namespaces) and target in namespaces
+        assert namespaces.count("contacts/hand/force") >= 3
+        assert {k.header.frame_id for k in m.markers} == {"world"}
+    # the Foxglove layout's panels show topics and fields this bag has
+    layout = json.loads(share_path("config", "foxglove_layout.json").read_text())
+    for panel, config in layout["configById"].items():
+        paths = [p["value"] for p in config.get("paths", [])] + list(config.get("topics", {}))
+        paths += [config["imageMode"]["imageTopic"]] if "imageMode" in config else []
+        for path in paths:
+            topic, _, field = path.partition(".")
+            assert topic in by_topic, (panel, path)
+            if field:
+                name, _, index = field.rstrip("]").partition("[")
+                value = getattr(by_topic[topic][-1], name)
+                assert not index or int(index) < len(value), (panel, path)
+    recognized = {k.ns for m in by_topic["/scene/markers"] for k in m.markers}
+    assert {"recognized/before", "recognized/after", "plan/approach", "contacts/table/force"} <= recognized
+
+    # the placed hand: the first episode message (tick 0 with the plan) against a re-simulation
+    config = load_demo_config()
+    poses = {n: TablePose(p["x"], p["y"], p["phi"]) for n, p in config["scene"]["objects"].items()}
+    move = config["move_to"].get(plan.object_name, config["move_to"]["default"])
+    poses[plan.object_name] = TablePose(move["x"], move["y"], move["phi"])
+    params = SCHEMA.load()
+    sim = HandSimulator([ObjectPlacement(n, p) for n, p in poses.items()], plan.object_variant, plan.object_name,
+                        SimParams(arm_base_m=tuple(params["arm_base_m"]), reach_m=params["reach_m"],
+                                  breakaway_force_n=params["breakaway_force_n"]))
+    assert approach_object(sim, plan_from_msg(plan)) == "placed"
+    start = next(m for m in by_topic["/scene/markers"] if m.markers and stamp_ns(m.markers[0].header.stamp) == 0
+                 and any(k.ns == "plan/approach" for k in m.markers))
+    import mujoco
+
+    checked = 0
+    for name in ("palm", "f1_distal", "f2_distal", "f3_distal", plan.object_name):
+        body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        ns = target if name == plan.object_name else f"hand/{name}"
+        drawn = [_xyz(k.pose.position) for k in start.markers if k.ns == ns]
+        for g in np.flatnonzero(sim.model.geom_bodyid == body):
+            assert min(np.abs(p - sim.data.geom_xpos[g]).max() for p in drawn) < 1e-6, (name, g)
+            checked += 1
+        if name == plan.object_name:  # the object's frame is its geom's: the body pose itself
+            assert min(np.abs(p - sim.data.xpos[body]).max() for p in drawn) < 1e-6
+    assert checked >= 5
+    final = [m for m in by_topic["/scene/markers"] if m.markers and stamp_ns(m.markers[0].header.stamp) ==
+             stamp_ns(result.header.stamp)][-1]
+    heads = sorted(tuple(_xyz(k.points[1]).round(9)) for k in final.markers if k.ns == "contacts/hand/force")
+    assert heads == sorted(tuple(_xyz(c.position).round(9)) for c in result.contacts)
 
 
 def _children(pid: int) -> dict[int, str]:
