@@ -40,6 +40,8 @@ def register(subparsers) -> None:
     p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
     p.add_argument("--plot", type=Path, help="write a Fig.-7-style PNG of forces and joint angles")
     p.add_argument("--snapshot", type=Path, help="write a PNG of the final grasp")
+    p.add_argument("--bag", type=Path, help="record every topic of the grasp (the 3-D scene /scene/markers "
+                                            "included) into this new bag folder")
     p.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of the episode [s]")
     p.add_argument("--domain-id", type=int,
                    help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed)")
@@ -74,7 +76,7 @@ def run(args) -> int:
 
     plan = plan_message(planned_grasp(args), f"grasp_{args.object}_{args.grasp}_{os.getpid()}", args.variant)
     out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                  domain_id=args.domain_id, progress=print if not args.json else lambda line: None)
+                  domain_id=args.domain_id, progress=print if not args.json else lambda line: None, bag=args.bag)
     if args.plot and out["episode_log"]:
         from pbd_grasp.execution import EpisodeLog
         from pbd_grasp.plots import plot_episode
@@ -94,7 +96,7 @@ def run(args) -> int:
               f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N)")
         print(f"  sim {out['sim_time_s']:.2f} s, wall {out['wall_time_s']:.2f} s, {out['tick_timeouts']} tick "
               f"timeouts; logs {out['logs']}")
-        for key in ("plot", "snapshot"):
+        for key in ("plot", "snapshot", "bag"):
             if key in out:
                 print(f"  {key}: {out[key]}")
     return 0 if out["outcome"] == FORCE_CLOSURE else 1

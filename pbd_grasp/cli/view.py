@@ -2,8 +2,9 @@
 (config/foxglove_layout.json), rendered here without Foxglove: the 3-D scene of /scene/markers (drawn
 by MuJoCo's renderer from the markers in the bag, accumulated in log order as a viewer does, DELETEs
 included), the camera image, the pad forces with the closure force against its set-point (Fig. 7) and
-the joint angles, with a line at the frame's time. The frame: the last markers of the grasp episode
-at or before --time [s of simulated time] (default: the end of the episode).
+the joint angles, with a line at the frame's time. The frame: the last markers of a grasp (those
+with a plan's approach) at or before --time [s] after the first such markers (default: the last);
+a bag of `pbd-grasp best-grasps` shows one grasp per second.
 """
 from __future__ import annotations
 
@@ -30,8 +31,9 @@ def frame(bag: Path, time_s: float | None) -> dict:
     from pbd_grasp.vocabulary import stamp_ns
 
     shown: dict = {}
-    chosen, image, target, stamp = None, None, "", 0.0
+    chosen, image, target, stamp, first = None, None, "", 0.0, None
     with open_bag(bag) as reader:
+        topics = {c.topic for c in reader.connections}
         wanted = [c for c in reader.connections if c.topic in ("/scene/markers", "/camera/image_raw", "/hand/episode")]
         for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
@@ -40,8 +42,11 @@ def frame(bag: Path, time_s: float | None) -> dict:
             elif connection.topic == "/camera/image_raw":
                 image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
             elif msg.markers:
-                episode = target and any(m.ns == "plan/approach" for m in msg.markers)
+                episode = any(m.ns == "plan/approach" for m in msg.markers)
                 t = stamp_ns(msg.markers[0].header.stamp) * 1e-9
+                if episode and first is None:
+                    first = t
+                t -= first or 0.0
                 if chosen is not None and (not episode or (time_s is not None and t > time_s)):
                     continue
                 for m in msg.markers:
@@ -50,8 +55,9 @@ def frame(bag: Path, time_s: float | None) -> dict:
                     chosen, stamp = dict(shown), t
     if chosen is None:
         raise ValueError(f"{bag}: no /scene/markers of a grasp episode")
-    return {"markers": [m for m in chosen.values() if m is not None], "time_s": stamp, "image": image,
-            "target": target}
+    markers = [m for m in chosen.values() if m is not None]
+    target = target or next((m.ns.split("/", 1)[1] for m in markers if m.ns.startswith("object/")), "")
+    return {"markers": markers, "time_s": stamp, "image": image, "target": target, "topics": topics}
 
 
 def run(args) -> int:
@@ -68,7 +74,10 @@ def run(args) -> int:
     centre = next((m.pose.position for m in shot["markers"] if m.ns == f"object/{shot['target']}"), None)
     lookat = (centre.x, centre.y, centre.z) if centre is not None else (0.0, 0.0, 0.8)
     scene = render_markers(shot["markers"], 960, 720, lookat=lookat)
-    log = grasp_log(args.bag)
+    empty = {k: np.zeros((0, n)) if n else np.zeros(0) for k, n in (
+        ("time_s", 0), ("q_rad", 4), ("tactile_n", 3), ("status_time_s", 0), ("grasp_force_n", 0),
+        ("force_setpoint_n", 0))}
+    log = grasp_log(args.bag) if "/hand/joint_states" in shot["topics"] else empty
     fig = plt.figure(figsize=(args.width / 100, args.width / 160), dpi=100)
     grid = fig.add_gridspec(3, 2, width_ratios=[1.35, 1.0])
     ax = fig.add_subplot(grid[:, 0])

@@ -276,7 +276,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     finally:
         if cell is not None:
             cell.close()
-        _stop_recorder_last(launcher)
+        stop_recorder_last(launcher)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report
 
@@ -286,7 +286,7 @@ def bridge_port() -> int:
     return schema_of(BRIDGE).load()["port"]
 
 
-def _stop_recorder_last(launcher: Launcher) -> None:
+def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
     others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"])

@@ -2,7 +2,8 @@
 
 `execute(plan)` starts both executables in a ROS domain of their own, asks hand_sim to execute the
 GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
-duration) and returns a summary of the GraspResult and the controller's last status.
+duration) and returns a summary of the GraspResult and the controller's last status. With `bag`, a
+recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp
 
 from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
@@ -24,7 +26,8 @@ STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the epi
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
-            log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None) -> dict:
+            log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
+            bag: Path | None = None) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz)."""
@@ -42,11 +45,15 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
                       "variant": plan.object_variant, "camera_rate_hz": 0.0}
         if snapshot_dir:
             sim_params["snapshot_dir"] = str(snapshot_dir)
+        if bag:
+            launcher.start("recorder", {"output": str(bag)})
         launcher.start("hand_sim", sim_params)
         launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
         client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
         client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
         client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+        if bag:
+            client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
         answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
         if not answer.accepted:
             raise ValueError(f"hand_sim refused the grasp: {answer.message}")
@@ -55,6 +62,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
         client.spin_for(STATUS_TAIL_S)
         result = next(r for r in results if r.plan_id == plan.plan_id)
         out = summary(result, [s for s in status if s.plan_id == plan.plan_id], time.perf_counter() - wall_start)
+        stop_recorder_last(launcher)
+    if bag:
+        out["bag"] = str(bag)
     out["logs"], out["domain_id"] = str(log_dir), domain
     if snapshot and snapshot_dir:
         made = snapshot_dir / f"{plan.plan_id}.png"
