@@ -16,7 +16,7 @@ from pbd_grasp.bag.definitions import full_definition
 from pbd_grasp.execution import approach_object
 from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.ros.messages import plan_from_msg
-from pbd_grasp.ros.qos import MARKERS, reader
+from pbd_grasp.ros.qos import MARKERS
 from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.vision.recognizer import Detection
 from pbd_grasp.viz.cdr import encode_marker_array
@@ -150,7 +150,10 @@ def test_the_stream_deletes_what_is_gone_and_the_clock_ticks_in_simulated_time()
             due.append(tick)
     assert due == [33, 66, 99]
     clock.request()
-    assert clock.due(99) and not MarkerClock(0.0).due(10 ** 6)
+    clock.skip(100)  # nobody listened at tick 100: the request waits, the period restarts
+    assert clock.due(101) and not MarkerClock(0.0).due(10 ** 6)
+    clock.sent(101)
+    assert not clock.due(133) and clock.due(134)
 
 
 def test_hand_sim_markers_are_the_poses_of_a_re_simulated_episode(launch_node, rclpy_node):
@@ -158,7 +161,7 @@ def test_hand_sim_markers_are_the_poses_of_a_re_simulated_episode(launch_node, r
     launch_node("hand_sim", dict(PARAMS, markers_rate_hz=100.0), services=SERVICES)
     ctl = Controller(rclpy_node)
     raw = []
-    rclpy_node.create_subscription(MarkerArray, "/scene/markers", raw.append, reader(MARKERS), raw=True)
+    rclpy_node.create_subscription(MarkerArray, "/scene/markers", raw.append, MARKERS, raw=True)
     ctl.start(ticks)
     ctl.auto_answer = True
     ctl.command(0)

@@ -383,8 +383,11 @@ class HandSimNode(CellNode):
         tick = self.sim.tick
         idle_due = not running and self._marker_clock.period_ticks and \
             time.monotonic() - self._marker_wall_s >= IDLE_MARKERS_S
-        if not (self._marker_clock.due(tick) or idle_due) or not self.markers_pub.get_subscription_count():
-            return  # nobody listens (yet): a request stays pending
+        if not (self._marker_clock.due(tick) or idle_due):
+            return
+        if not self.markers_pub.get_subscription_count():
+            self._marker_clock.skip(tick)  # nobody listens (yet): a request stays pending
+            return
         if running and self.pacer.settings.realtime and not (
                 self.pacer.holding and self.pacer.wait_s() > MARKER_BUDGET_S):
             return

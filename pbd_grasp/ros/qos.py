@@ -1,6 +1,6 @@
 """QoS profiles of the cell's topics, for the nodes and the graph client.
 
-Every profile is reliable keep-last; they differ in depth and durability.
+Every profile is keep-last and, but for MARKERS, reliable; they differ in depth and durability.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -24,12 +24,14 @@ LATCHED = reliable(1, transient_local=True)
 STREAM = reliable(1000, transient_local=True)  # glove: 10 s of the 100 Hz stream
 CAMERA = reliable(10, transient_local=True)  # images (0.9 MB each): 10 s at the idle rate of 1 Hz
 STATUS = reliable(100, transient_local=True)  # controller status and diagnostics: 10 s at 10 Hz
-# /scene/markers (~10-20 kB each, 30 Hz of simulated time, ~90/s of wall time in lockstep): a history
-# of ~1 s for a recorder busy with an image. Volatile: the markers are published as serialized bytes
-# (pbd_grasp.viz.cdr), and a transient-local writer of serialized bytes (rmw_fastrtps, Jazzy) never
-# delivers its history to a late joiner and stops the joining participant's service calls too; hand_sim
-# re-sends the scene every second while idle instead.
-MARKERS = reliable(100)
+# /scene/markers (~10-20 kB each, 30 Hz of simulated time, ~90/s of wall time in lockstep) is published
+# as serialized bytes (pbd_grasp.viz.cdr); with rmw_fastrtps (Jazzy) a reliable reader of such samples
+# breaks when they reach it as a repair: a transient-local writer's history never arrives and the
+# reader's participant stops answering service calls (reproduced); a volatile reliable one stalled a
+# demo under load. Best effort: no repairs; a recorder or viewer may miss a frame, never the cell.
+# hand_sim re-sends the scene every second while idle (a viewer that joins sees it).
+MARKERS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                     durability=DurabilityPolicy.VOLATILE)
 
 
 def reader(profile: QoSProfile) -> QoSProfile:

@@ -321,6 +321,10 @@ class MarkerClock:
         """Markers are due at `tick` (a period has passed or they were requested)."""
         return bool(self.period_ticks) and (self._requested or tick >= self._next)
 
+    def skip(self, tick: int) -> None:
+        """Nobody listens: the periodic markers of `tick` are skipped (a request stays pending)."""
+        self._next = tick + self.period_ticks
+
     def sent(self, tick: int) -> None:
         """Markers went out at `tick`: the next are due one period later."""
         self._requested = False
