@@ -65,7 +65,12 @@ def test_bag_holds_every_message_every_node_published(demo_run):
     for topic in ("/hand/joint_states", "/hand/tactile", "/hand/effort_command", "/glove/joint_states",
                   "/camera/image_raw", "/grasp/human", "/demo/event", "/grasp/plan", "/grasp/result"):
         assert published.get(topic, 0) > 0, f"no node reported publishing {topic}"
-    assert {t: in_bag.get(t, 0) for t in published} == published
+    # /scene/markers is best effort (pbd_grasp.ros.qos.MARKERS says why): a frame may be lost
+    best_effort = {"/scene/markers"}
+    assert {t: in_bag.get(t, 0) for t in published if t not in best_effort} == \
+        {t: n for t, n in published.items() if t not in best_effort}
+    for topic in best_effort:
+        assert in_bag.get(topic, 0) >= 0.9 * published[topic], (topic, in_bag.get(topic), published[topic])
 
 
 def _decoded(bag: Path):
