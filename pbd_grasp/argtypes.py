@@ -82,6 +82,17 @@ def out_dir(text: str) -> Path:
     return path
 
 
+def new_dir(text: str) -> Path:
+    """A folder that does not exist yet, to be made in a writable place (a bag folder)."""
+    path = Path(text)
+    if path.exists():
+        raise argparse.ArgumentTypeError(f"{path} exists: choose a new folder")
+    why = _writable(path.parent if str(path.parent) else Path("."))
+    if why:
+        raise argparse.ArgumentTypeError(why)
+    return path
+
+
 def out_file(text: str) -> Path:
     """A file to write (its folder is created if missing; it may exist and is then replaced)."""
     path = Path(text)

@@ -37,6 +37,9 @@ GOALS = {"lockstep_over_pingpong_quiet": 0.8, "lockstep_over_pingpong_loaded": 0
          "realtime_late_over_floor_quiet": 2.0}
 FLOOR_S = 5.0  # length of each machine-floor measurement [s]
 RT_PRIORITY = 40  # --rt: SCHED_FIFO priority of both processes' main threads (middleware threads 41)
+# --bridge: the client subscribes before the loop runs to at least these many topics (/clock,
+# /hand/joint_states, /hand/tactile, /hand/episode, /hand/effort_command, /controller/status, /diagnostics)
+VIEWED_TOPICS = 7
 
 
 def add_arguments(parser) -> None:
@@ -53,6 +56,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--png", type=_args.out_file, default=Path("out/bench/loop_latency.png"),
                         help="histogram of the command latency per run")
     parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="with foxglove_bridge and a Foxglove client subscribed to every topic (their CPU use)")
+    parser.add_argument("--bridge-rate", type=_args.rate, default=None,
+                        help="the bridge's max_rate_hz [Hz] (default config/foxglove_bridge.yaml: 100)")
 
 
 def machine_floor(seconds: float) -> dict:
@@ -147,21 +154,33 @@ def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:
 def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tuple[dict, dict[str, np.ndarray]]:
     """Lockstep, real time and the ping-pong under one scheduling and load; their statistics."""
     from pbd_grasp.graph.loop_peer import LockstepPeer
+    from pbd_grasp.graph.viewer import LiveViewer
 
     name = f"{'rt' if rt_priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
     load = competing_load(3 * args.seconds + FLOOR_S + 60.0) if loaded else []
     out: dict = {}
     latencies: dict[str, np.ndarray] = {}
+    viewer = None
     try:
         out["machine_floor"] = machine_floor(min(args.seconds, FLOOR_S))
         peer = LockstepPeer(client, args.spin_s)
         controller = launcher.start("hybrid_controller", {"spin_s": args.spin_s, "rt_priority": rt_priority},
                                     name=f"hybrid_controller_{name}")
         peer.wait_for_controller()
+        if args.bridge:
+            viewer = LiveViewer(launcher, args.bridge_rate, name=f"foxglove_bridge_{name}")
+            out["bridge_topics"] = viewer.wait_subscribed(VIEWED_TOPICS)
         for mode in ("lockstep", "realtime"):
             peer.start_episode(f"{name}_{mode}", np.zeros(4))
+            cpu = viewer.cpu_s() if viewer else {}
             out[mode], latencies[f"{name} {mode}"] = _loop(peer, sim, args.seconds, mode == "realtime",
                                                           not args.no_clock)
+            if viewer:
+                out[mode]["viewer_cpu_percent"] = {k: round(100 * (v - cpu[k]) / out[mode]["wall_s"], 1)
+                                                   for k, v in viewer.cpu_s().items()}
+        if viewer:
+            out["bridge_client_received"] = viewer.stop().get("counts", {})
+            _stop(launcher, viewer.bridge)
         _stop(launcher, controller)
         pong = launcher.run(f"pong_{name}", [sys.executable, "-m", "pbd_grasp.graph.bench_pong", str(args.spin_s),
                                             str(rt_priority)])
@@ -173,6 +192,8 @@ def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tupl
         _stop(launcher, pong)
         peer.close()
     finally:
+        if viewer:
+            viewer.stop()
         for process in load:
             process.kill()
             process.wait()

@@ -29,6 +29,9 @@ def register(subparsers) -> None:
     mode.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop to the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run the 1 kHz loop as fast as it goes (default)")
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
+                             "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run)
 
@@ -44,7 +47,8 @@ def run(args) -> int:
         (lambda line: print(line, flush=True))
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
-                       alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True))
+                       alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
+                       bridge=args.bridge)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

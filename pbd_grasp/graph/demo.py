@@ -23,6 +23,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import CellRunning, GraphClient
 from pbd_grasp.graph.processes import Launcher, NodeDied, ProcessWatch
+from pbd_grasp.parameters import schema_of
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
@@ -33,6 +34,7 @@ NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_classifier
          "object_recognizer", "grasp_mapper")
 SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
             "/glove/start_demonstration")
+BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
 UNRECORDED_TOPICS = r"/rosout|/parameter_events"
 
@@ -50,6 +52,7 @@ class DemoOptions:
     variant: str | None = None
     progress: Callable[[str], None] = print
     alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
+    bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
 
 
 @dataclass
@@ -259,6 +262,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
+        if opts.bridge:
+            launcher.start(BRIDGE)
+            opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
+                          "(layout config/foxglove_layout.json)")
         up_s = config["timeouts_s"]["graph_up"]
         cell.client.wait_for_services(SERVICES, up_s)
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
@@ -279,14 +286,19 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         raise
     finally:
         cell.close()
-        _stop_recorder_last(launcher)
+        stop_recorder_last(launcher)
         if refused:  # the bag this run began holds the other cell's messages too
             shutil.rmtree(bag_dir, ignore_errors=True)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report
 
 
-def _stop_recorder_last(launcher: Launcher) -> None:
+def bridge_port() -> int:
+    """The port of config/foxglove_bridge.yaml."""
+    return schema_of(BRIDGE).load()["port"]
+
+
+def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
     others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"])
