@@ -11,6 +11,7 @@ Only the grasp target gets a free joint; the other objects are static obstacles 
 from __future__ import annotations
 
 import copy
+import math
 from functools import lru_cache
 
 import mujoco
@@ -53,13 +54,16 @@ def table_to_world(pose: TablePose, name: str, variant: str) -> tuple[np.ndarray
 
 
 def validate_scene(names, poses, variant: str, target: str | None) -> str:
-    """Check a scene request; returns the target name. Raises ValueError naming what is wrong."""
+    """Check a scene request; returns the target name. Raises ValueError naming what is wrong
+    (unknown object or variant, a repeated object, a pose off the table, two objects inside one another)."""
     if variant not in VARIANTS:
         raise ValueError(f"unknown variant {variant!r}; expected one of {VARIANTS}")
     if not names:
         raise ValueError("a scene needs at least one object")
     if len(set(names)) != len(names):
         raise ValueError(f"object names repeat: {list(names)}")
+    if len(poses) != len(names):
+        raise ValueError(f"{len(names)} objects but {len(poses)} poses")
     for name, pose in zip(names, poses):
         if name not in OBJECTS:
             raise ValueError(f"unknown object {name!r}; expected one of {OBJECTS}")
@@ -67,7 +71,108 @@ def validate_scene(names, poses, variant: str, target: str | None) -> str:
     target = target or names[0]
     if target not in names:
         raise ValueError(f"target {target!r} is not among the scene's objects {list(names)}")
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            reach = footprint_radius(names[i], variant) + footprint_radius(names[j], variant)
+            if math.hypot(poses[i].x - poses[j].x, poses[i].y - poses[j].y) > reach:
+                continue  # the bounding circles are apart
+            depth = overlap_m(placed_footprint(names[i], variant, poses[i]),
+                              placed_footprint(names[j], variant, poses[j]))
+            if depth > OVERLAP_TOLERANCE_M:
+                a, b = poses[i], poses[j]
+                raise ValueError(f"{names[i]} at ({a.x:.3f}, {a.y:.3f}) m and {names[j]} at ({b.x:.3f}, {b.y:.3f}) m "
+                                 f"overlap on the table by {depth * 1e3:.1f} mm")
     return target
+
+
+# Footprints may overlap this much [m]: objects resting against each other touch, and circles are polygons.
+OVERLAP_TOLERANCE_M = 0.0005
+_CIRCLE_POINTS = 32  # vertices of a circle's footprint
+
+
+@lru_cache(maxsize=None)
+def footprint(name: str, variant: str) -> np.ndarray:
+    """(K, 2) convex polygon, counter-clockwise, of the object's outline on the table in its body frame [m]:
+    the convex hull of every geom of the object model (models/objects) projected onto the table plane."""
+    models = share_path("models")
+    xml = (f'<mujoco model="{name}">\n  <include file="{models / "objects" / "assets.xml"}"/>\n'
+           f'  <include file="{object_xml(name, variant)}"/>\n</mujoco>\n')
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+    origin, frame = d.xpos[body], d.xmat[body].reshape(3, 3)
+    ring = np.linspace(0.0, 2 * np.pi, _CIRCLE_POINTS, endpoint=False)
+    circle = np.stack([np.cos(ring), np.sin(ring), np.zeros_like(ring)], 1)
+    points = []
+    for g in np.flatnonzero(m.geom_bodyid == body):
+        size, kind = m.geom_size[g], m.geom_type[g]
+        rot = d.geom_xmat[g].reshape(3, 3)
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            local = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * size
+        elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            local = circle * size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            local = np.vstack([circle * size[0] + [0, 0, h] for h in (-size[1], size[1])])
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # the end spheres' world-horizontal circles
+            ends = np.array([[0, 0, -size[1]], [0, 0, size[1]]])
+            world = d.geom_xpos[g] + ends @ rot.T
+            points += [e + circle * size[0] for e in world]
+            continue
+        elif kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+            local = np.vstack([circle * size, np.diag(size), -np.diag(size)])
+        elif kind == mujoco.mjtGeom.mjGEOM_MESH:
+            adr, n = m.mesh_vertadr[m.geom_dataid[g]], m.mesh_vertnum[m.geom_dataid[g]]
+            local = m.mesh_vert[adr:adr + n]
+        else:
+            raise ValueError(f"object {name!r} ({variant}): no footprint for geom type {kind}")
+        points.append(d.geom_xpos[g] + local @ rot.T)
+    xy = ((np.vstack(points) - origin) @ frame)[:, :2]
+    return _convex_hull(xy)
+
+
+@lru_cache(maxsize=None)
+def footprint_radius(name: str, variant: str) -> float:
+    """Radius of the footprint's bounding circle about the body frame's origin [m]."""
+    return float(np.linalg.norm(footprint(name, variant), axis=1).max())
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """(K, 2) counter-clockwise convex hull of (N, 2) points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(points, 9))))
+    if len(pts) < 3:
+        return np.array(pts, dtype=float)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def placed_footprint(name: str, variant: str, pose: TablePose) -> np.ndarray:
+    """(K, 2) footprint polygon of the object resting at `pose`, in the table frame [m]."""
+    c, s = np.cos(pose.phi), np.sin(pose.phi)
+    return footprint(name, variant) @ np.array([[c, s], [-s, c]]) + [pose.x, pose.y]
+
+
+def overlap_m(a: np.ndarray, b: np.ndarray) -> float:
+    """How deep two convex polygons (K, 2) overlap [m]: the smallest overlap of their projections on
+    the edge normals of both (separating-axis test); <= 0 when they are apart (or just touch)."""
+    depth = np.inf
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([edges[:, 1], -edges[:, 0]], 1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        pa, pb = a @ normals.T, b @ normals.T
+        depth = min(depth, float(np.min(np.minimum(pa.max(0), pb.max(0)) - np.maximum(pa.min(0), pb.min(0)))))
+    return depth
 
 
 @lru_cache(maxsize=32)
