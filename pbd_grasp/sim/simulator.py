@@ -310,10 +310,11 @@ class HandSimulator:
         return self.data.mocap_pos[0].copy(), self.data.mocap_quat[0].copy()
 
     def _check_preshape(self, preshape_rad) -> np.ndarray:
+        """(4,) preshape; ValueError naming the angle outside its joint's range (pbd_grasp.limits)."""
         pre = np.asarray(preshape_rad, dtype=float).reshape(-1)
-        if pre.shape != (4,) or not np.all(np.isfinite(pre)):
-            raise ValueError(f"preshape must be 4 finite angles (spread, f1, f2, f3) [rad], got {pre}")
-        return np.clip(pre, 0.0, [np.pi, self._prox_limit, self._prox_limit, self._prox_limit])
+        if pre.shape != (4,):
+            raise ValueError(f"preshape must be 4 angles (spread, f1, f2, f3) [rad], got {pre}")
+        return np.array(limits.preshape("preshape", tuple(pre.tolist())))
 
     # ------------------------------------------------------------------ dynamics
     def _release_breakaway(self) -> None:
