@@ -24,6 +24,12 @@ MAX_STANDOFF_M = 5.0
 # BarrettHand BH8-280 joint ranges (models/barrett_hand/README.md): spread, proximal links [rad].
 SPREAD_RANGE_RAD = (0.0, math.pi)
 PROXIMAL_RANGE_RAD = (0.0, math.radians(140.0))
+# A measured joint angle may lie this far outside its joint's range (soft limits, contact) [rad];
+# farther is not a state of this hand (a bad sample).
+STATE_MARGIN_RAD = 0.2
+# A fingertip pad's measured normal force lies in [0, MAX_PAD_FORCE_N] [N] (50x its sensing range;
+# more, or a negative force, is not a measurement).
+MAX_PAD_FORCE_N = 1000.0
 # Actuator torque limits (spread, f1, f2, f3) [N m]: the motors' ctrlrange in bh280.xml.
 TORQUE_LIMIT_NM = (1.0, 1.5, 1.5, 1.5)
 # A grasp episode: at most this much simulated time [s] (600 000 ticks; the paper's episodes last 5 s).
@@ -98,6 +104,19 @@ def preshape(name: str, values: tuple[float, float, float, float]) -> tuple[floa
 def gains(name: str, values: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
     """Four gains each within [0, MAX_GAIN], else ValueError naming `name`."""
     return tuple(bounded(f"{name}[{i}]", v, 0.0, MAX_GAIN) for i, v in enumerate(values))
+
+
+def hand_state(q, tactile) -> str:
+    """'' if q (spread, f1, f2, f3) [rad] lie within their joints' ranges +- STATE_MARGIN_RAD and the
+    3 pad forces [N] within [0, MAX_PAD_FORCE_N], else the reason they do not (a state sample)."""
+    ranges = (SPREAD_RANGE_RAD,) + (PROXIMAL_RANGE_RAD,) * 3
+    for i, (v, (lo, hi)) in enumerate(zip(q, ranges)):
+        if not lo - STATE_MARGIN_RAD <= v <= hi + STATE_MARGIN_RAD:
+            return f"joint {i} at {v:g} rad is outside its range [{lo:g}, {hi:g}] rad (+- {STATE_MARGIN_RAD})"
+    for i, f in enumerate(tactile):
+        if not 0.0 <= f <= MAX_PAD_FORCE_N:
+            return f"pad force {i} = {f:g} N is outside [0, {MAX_PAD_FORCE_N:g}] N"
+    return ""
 
 
 _L0, _L1, _L2, _L3 = TORQUE_LIMIT_NM

@@ -20,9 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pbd_grasp import limits
 from pbd_grasp.control.params import ControllerParams
 from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED, WATCHDOG
 
+# The bounds of a plausible state (limits.hand_state), unpacked for the per-tick check.
+_S_LO, _S_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.SPREAD_RANGE_RAD, (-1, 1)))
+_P_LO, _P_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.PROXIMAL_RANGE_RAD, (-1, 1)))
+_F_HI = limits.MAX_PAD_FORCE_N
 
 @dataclass(frozen=True)
 class Setpoints:
@@ -151,7 +156,8 @@ class HybridController:
             now_s: time on the watchdog's clock [s] when the state arrived (default time_s).
         Returns:
             (4,) joint torques [N m], saturated; the last safe command if the input is rejected
-            (wrong shape, NaN/Inf; see `rejected_inputs` / `last_rejection`).
+            (wrong shape, NaN/Inf, an angle or pad force out of bounds: `limits.hand_state`; see
+            `rejected_inputs` / `last_rejection`).
         """
         if type(q_rad) is not np.ndarray:
             q_rad = np.asarray(q_rad, dtype=float)
@@ -163,6 +169,9 @@ class HybridController:
         u1, u2, u3 = tactile_n.tolist()
         if not math.isfinite(q0 + q1 + q2 + q3 + u1 + u2 + u3 + time_s):
             return self.reject("NaN or Inf in q_rad, tactile_n or time_s")
+        if not (_S_LO <= q0 <= _S_HI and _P_LO <= q1 <= _P_HI and _P_LO <= q2 <= _P_HI and _P_LO <= q3 <= _P_HI
+                and 0.0 <= u1 <= _F_HI and 0.0 <= u2 <= _F_HI and 0.0 <= u3 <= _F_HI):
+            return self.reject(limits.hand_state((q0, q1, q2, q3), (u1, u2, u3)))
         self._last_fresh = time_s if now_s is None else now_s
         self.watchdog_active = False
         self.ticks += 1
