@@ -28,9 +28,20 @@ from pbd_grasp.ros.lockstep_io import FastLane, doubles
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
-from pbd_grasp.vocabulary import ACTUATED_JOINTS, FAILED, HAND_DOF_NAMES, SETTLED, TICK_S, WATCHDOG, set_stamp, stamp_ns
+from pbd_grasp.vocabulary import (
+    ACTUATED_JOINTS,
+    FAILED,
+    HAND_DOF_NAMES,
+    PAD_NAMES,
+    SETTLED,
+    TICK_S,
+    WATCHDOG,
+    set_stamp,
+    stamp_ns,
+)
 
 TIMING_WINDOW = 2048  # update-time samples kept for p50/p99
+_PAD_NAMES = list(PAD_NAMES)
 
 
 class HybridControllerNode(CellNode):
@@ -147,6 +158,10 @@ class HybridControllerNode(CellNode):
         force = msg.normal_force
         if len(force) != 3:
             self.law.reject(f"/hand/tactile: expected 3 pad forces, got {len(force)}")
+            return
+        pads = msg.pad_names
+        if pads != _PAD_NAMES and pads:  # named: in PAD_NAMES order; unnamed: by position
+            self.law.reject(f"/hand/tactile: pad_names {list(pads)[:4]} are not {_PAD_NAMES}")
             return
         self._act(self.pairing.tactile_half(stamp_ns(msg.header.stamp), msg.tick, (force[0], force[1], force[2])))
 
