@@ -171,3 +171,29 @@ class Deadline:
     @property
     def over(self) -> bool:
         return self.left() <= 0.0
+
+
+class LogWatch:
+    """The growing log file of a node process (read incrementally)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path, self.offset, self.text = Path(path), 0, ""
+
+    def poll(self) -> str:
+        with open(self.path, "rb") as stream:
+            stream.seek(self.offset)
+            new = stream.read()
+        self.offset += len(new)
+        self.text += new.decode(errors="replace")
+        return self.text
+
+
+def poll_until(graph, done, timeout_s: float, what: str, period_s: float = 0.002) -> None:
+    """Like GraphClient.spin_until, but checks `done` every period_s [s] (its own polls last 0.1 s)."""
+    end = time.monotonic() + timeout_s
+    while not done():
+        if graph.watch is not None:
+            graph.watch.check()
+        if time.monotonic() > end:
+            raise GraphTimeout(f"{what}: nothing within {timeout_s:g} s")
+        graph.executor.spin_once(timeout_sec=period_s)

@@ -90,14 +90,14 @@ def place_expect(req) -> str:
     return OK
 
 
-def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE)) -> str:
-    """A GraspPlan hand_sim can execute (pbd_grasp.limits); header, ids, human_grasp, approach_source
-    and expected_quality are information only (ANY when they alone changed)."""
+def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE), variant_read: bool = True) -> str:
+    """OK for a GraspPlan hand_sim can execute (pbd_grasp.limits), else BAD; header, ids, human_grasp,
+    approach_source and expected_quality are information only (and object_variant unless read)."""
     if plan.object_name not in OBJECTS or plan.object_name not in scene_names:
         return BAD
     if plan.barrett_grasp not in BARRETT_GRASPS or (plan.strategy and plan.strategy not in STRATEGIES):
         return BAD
-    if plan.object_variant and plan.object_variant not in VARIANTS:
+    if variant_read and plan.object_variant and plan.object_variant not in VARIANTS:
         return BAD
     if not preshape_ok(plan.preshape) or not all(within(g, 0.0, limits.MAX_GAIN) for g in plan.gains):
         return BAD
