@@ -71,6 +71,14 @@ def angle(name: str, value) -> float:
     return bounded(name, value, -MAX_ANGLE_RAD, MAX_ANGLE_RAD)
 
 
+def stamp(stamp) -> str:
+    """'' for a well-formed builtin_interfaces/Time (0 <= nanosec < 1e9), else why it is not (such a
+    stamp would convert to seconds other than it says)."""
+    if not 0 <= stamp.nanosec < 1_000_000_000:
+        return f"time stamp {stamp.sec} s {stamp.nanosec} ns is malformed (nanosec must be < 1e9)"
+    return ""
+
+
 def table_pose(name: str, pose: TablePose) -> TablePose:
     """`pose` if its x, y lie on the table top and phi is a bounded finite angle; else ValueError."""
     for axis, value in (("x", pose.x), ("y", pose.y), ("phi", pose.phi)):

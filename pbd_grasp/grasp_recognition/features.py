@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from pbd_grasp import limits
 from pbd_grasp.glove.hand_model import HAND_SENSORS, N_SENSORS, SENSOR_NAMES
 
 FEATURE_NAMES = tuple(
@@ -26,7 +27,7 @@ def glove_vector(names, positions) -> np.ndarray:
     """(18,) glove reading in SENSOR_NAMES order from a JointState's names and positions [rad].
 
     Any name order is accepted. Raises ValueError when the count differs from 18, names are unknown,
-    missing or repeated, or a value is not finite.
+    missing or repeated, or a value is not finite or beyond +-limits.MAX_ANGLE_RAD.
     """
     names, values = list(names), np.asarray(positions, dtype=float).ravel()
     if len(names) != N_SENSORS or len(values) != N_SENSORS:
@@ -39,16 +40,20 @@ def glove_vector(names, positions) -> np.ndarray:
     if not np.all(np.isfinite(values)):
         bad = [n for n, v in zip(names, values) if not np.isfinite(v)]
         raise ValueError(f"glove sample has non-finite angles for {bad}")
+    if not np.all(np.abs(values) <= limits.MAX_ANGLE_RAD):
+        bad = [n for n, v in zip(names, values) if abs(v) > limits.MAX_ANGLE_RAD]
+        raise ValueError(f"glove sample has angles beyond +-{limits.MAX_ANGLE_RAD:.4g} rad for {bad}")
     out = np.empty(N_SENSORS)
     out[[_INDEX[n] for n in names]] = values
     return out
 
 
 def quaternion_xyzw(values) -> np.ndarray:
-    """(4,) unit quaternion x, y, z, w from a tracker pose. Raises ValueError if not finite or ~zero."""
+    """(4,) unit quaternion x, y, z, w from a tracker pose (normalized). Raises ValueError if not finite
+    or its norm is not within [0.5, 1.5] (a tracker reports unit quaternions)."""
     q = np.asarray(values, dtype=float).ravel()
     norm = float(np.linalg.norm(q)) if q.shape == (4,) and np.all(np.isfinite(q)) else 0.0
-    if norm < 0.5:
+    if not 0.5 <= norm <= 1.5:
         raise ValueError(f"wrist tracker orientation must be a finite unit quaternion, got {q.tolist()}")
     return q / norm
 

@@ -3,8 +3,9 @@
 Subscribes /glove/joint_states (JointState, 18 named sensors) and /glove/tracker/wrist (PoseStamped);
 segments the stream (pbd_grasp.grasp_recognition.segmentation) and, once per demonstration, publishes
 /grasp/human (HumanGrasp: type, Cutkosky number, confidence, per-class scores, grasp phase times),
-transient-local so late joiners get the latest. Bad samples (NaN, wrong names or count, stamps out of
-order or far off: pbd_grasp.streams) are dropped, counted and logged at most once a second per kind;
+transient-local so late joiners get the latest. Bad samples (NaN, angles beyond limits.MAX_ANGLE_RAD,
+wrong names or count, a non-unit wrist quaternion, malformed stamps or stamps out of order or far off,
+on either stream: pbd_grasp.streams) are dropped, counted and logged at most once a second per kind;
 the node keeps running. Never subscribes to /glove/ground_truth.
 """
 from __future__ import annotations
@@ -17,6 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from sensor_msgs.msg import JointState
 
+from pbd_grasp import limits
 from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.grasp_recognition.features import glove_vector, quaternion_xyzw
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
@@ -25,6 +27,7 @@ from pbd_grasp.parameters import section
 from pbd_grasp.parameters.grasp_classifier import SCHEMA
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import LATCHED, STREAM, reader
+from pbd_grasp.streams import StampGuard
 from pbd_grasp.vocabulary import set_stamp, stamp_s
 
 _NO_POSE = np.full(4, np.nan)
@@ -47,6 +50,7 @@ class GraspClassifierNode(CellNode):
         self.classifier = GraspClassifier.load(self.p["model_path"] or None)
         self._wrist = _NO_POSE
         self._wrist_s = -np.inf
+        self._wrist_stamps = StampGuard(self.p["max_stamp_jump_s"])  # the tracker's stream, like the glove's
         self._count = 0
         self._errors = RateLimitedLog(self.get_logger())
         self.pub = self.create_publisher(HumanGrasp, "/grasp/human", LATCHED)
@@ -55,7 +59,7 @@ class GraspClassifierNode(CellNode):
 
     def _apply(self, name: str, value) -> None:
         if name == "max_stamp_jump_s":
-            self.segmenter.stamps.max_jump_s = value
+            self.segmenter.stamps.max_jump_s = self._wrist_stamps.max_jump_s = value
 
     def _error(self, text: str) -> None:
         self._errors.error(text)
@@ -63,15 +67,21 @@ class GraspClassifierNode(CellNode):
     def _on_wrist(self, msg: PoseStamped) -> None:
         o = msg.pose.orientation
         try:
-            self._wrist = quaternion_xyzw([o.x, o.y, o.z, o.w])
+            wrist = quaternion_xyzw([o.x, o.y, o.z, o.w])
+            why = limits.stamp(msg.header.stamp) or self._wrist_stamps.check(stamp_s(msg.header.stamp))
+            if why:
+                raise ValueError(why)
         except ValueError as exc:
             self._error(f"wrist pose dropped: {exc}")
             return
-        self._wrist_s = stamp_s(msg.header.stamp)
+        self._wrist, self._wrist_s = wrist, stamp_s(msg.header.stamp)
 
     def _on_joints(self, msg: JointState) -> None:
         stamp = stamp_s(msg.header.stamp)
         try:
+            malformed = limits.stamp(msg.header.stamp)
+            if malformed:
+                raise ValueError(f"glove {malformed}")
             joints = glove_vector(msg.name, msg.position)
             fresh = abs(stamp - self._wrist_s) <= self.p["max_wrist_age_s"]
             start = time.perf_counter()
