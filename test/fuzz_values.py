@@ -12,7 +12,8 @@ base message, `Mutator(base, seed).mutants(n)` returns n seeded mutants, each th
               then the first element's fields, recursively
   fixed arrays  each element (a wrong length is not representable: counted as not sendable)
   builtin_interfaces/Time  2^31 - 1 s (far future), 0 (far past), negative seconds,
-              nanosec >= 1e9 (malformed)
+              nanosec >= 1e9 (malformed) on the base's seconds (a test re-stamping a mutant keeps those
+              kinds relative: see `relative_stamp`)
   nested messages  recursively, field by field
 
 A value rclpy cannot represent (a uint32 of -1, a float64[4] of 3 elements) raises in the field's
@@ -74,6 +75,22 @@ class Mutant:
         return ", ".join(f"{p}={k}" for p, k, _ in self.changes)
 
 
+RELATIVE_STAMP_KINDS = ("nanosec_overflow", "nanosec_1e9")
+
+
+def relative_stamp(mutant, path: str, stamp) -> None:
+    """Re-stamp the mutant's Time at `path` with `stamp` (sec, nanosec), keeping a malformed-nanosec
+    mutation of that field (its seconds become stamp's)."""
+    obj = mutant.msg
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    kinds = [k for p, k, _ in mutant.changes if p == path]
+    if not kinds:
+        obj.sec, obj.nanosec = stamp
+    elif kinds[0] in RELATIVE_STAMP_KINDS:
+        obj.sec = stamp[0]
+
+
 def _class_of(namespaced: NamespacedType) -> type:
     import importlib
 
@@ -102,9 +119,10 @@ def _scalar_values(slot, base, rng: np.random.Generator) -> list[tuple[str, obje
     return values
 
 
-def _time_values() -> list[tuple[str, tuple[int, int]]]:
+def _time_values(base) -> list[tuple[str, tuple[int, int]]]:
+    """Far future and past, negative seconds, and nanosec >= 1e9 (malformed) on the base's seconds."""
     return [("future", (FAR_FUTURE_S, 0)), ("past", (0, 0)), ("negative_sec", (-2 ** 31, 0)),
-            ("bad_nanosec", (0, 2 ** 32 - 1)), ("nanosec_1e9", (1, 1_000_000_000))]
+            ("nanosec_overflow", (base.sec, 2 ** 32 - 1)), ("nanosec_1e9", (base.sec, 1_000_000_000))]
 
 
 class Mutator:
@@ -135,7 +153,7 @@ class Mutator:
 
     def _slot_candidates(self, slot, value, path: str) -> list[tuple[str, str, object]]:
         if _is_time(slot):
-            return [(path, kind, v) for kind, v in _time_values()]
+            return [(path, kind, v) for kind, v in _time_values(value)]
         if isinstance(slot, NamespacedType):
             return self._candidates(value, path + ".")
         if isinstance(slot, AbstractNestedType):

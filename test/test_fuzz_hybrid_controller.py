@@ -9,7 +9,7 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from fuzz_harness import ANY, BAD, OK, Deadline, LogWatch, Tally, poll_until, stamp_ok, within
-from fuzz_values import Mutator
+from fuzz_values import Mutator, relative_stamp
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, TactileArray
 from sensor_msgs.msg import JointState
 from test_fuzz_hand_sim import plan_expect
@@ -133,8 +133,7 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
             continue
         js, tac = _state_messages(tick)
         msg = mutant.msg
-        if "header.stamp" not in mutant.paths:
-            msg.header.stamp = js.header.stamp
+        relative_stamp(mutant, "header.stamp", (js.header.stamp.sec, js.header.stamp.nanosec))
         if target == "tactile" and "tick" not in mutant.paths:
             msg.tick = tick
         verdict, reach = (joints_expect if target == "joint_states" else tactile_expect)(msg, tick)
