@@ -17,6 +17,7 @@ from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, HumanGrasp, Object
 from pbd_grasp_msgs.srv import RecognizeObjects
 from sensor_msgs.msg import CameraInfo, Image
 
+from pbd_grasp import limits
 from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.parameters.object_recognizer import SCHEMA
 from pbd_grasp.resources import share_path
@@ -82,6 +83,10 @@ class ObjectRecognizerNode(CellNode):
         if msg.phase not in (DemoPhase.BEFORE, DemoPhase.AFTER):
             self._errors.error(f"demonstration phase {msg.phase!r} dropped: expected "
                                f"{DemoPhase.BEFORE!r} or {DemoPhase.AFTER!r}")
+            return
+        malformed = limits.stamp(msg.header.stamp)
+        if malformed:
+            self._errors.error(f"demonstration phase {msg.phase!r} dropped: {malformed}")
             return
         ahead_s = (stamp_ns(msg.header.stamp) - self.get_clock().now().nanoseconds) * 1e-9
         if ahead_s > self.p["max_phase_ahead_s"]:
