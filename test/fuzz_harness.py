@@ -103,8 +103,8 @@ class Tally:
     def check(self) -> None:
         """Assert the run's goal: enough inputs, 0 failures."""
         assert not self.failures, f"{self.node}: {len(self.failures)} failures:\n" + "\n".join(self.failures[:20])
-        assert self.attempts + self.not_sendable >= MIN_INPUTS, \
-            f"{self.node}: only {self.attempts} inputs sent (+ {self.not_sendable} not sendable)"
+        assert self.attempts >= MIN_INPUTS, \
+            f"{self.node}: only {self.attempts} inputs sent within the burst (+ {self.not_sendable} not sendable)"
 
 
 def call(graph, tally: Tally, srv_type, service: str, request, timeout_s: float = CALL_TIMEOUT_S):
@@ -197,3 +197,9 @@ def poll_until(graph, done, timeout_s: float, what: str, period_s: float = 0.002
         if time.monotonic() > end:
             raise GraphTimeout(f"{what}: nothing within {timeout_s:g} s")
         graph.executor.spin_once(timeout_sec=period_s)
+
+
+def pause(graph, seconds: float) -> None:
+    """Serve callbacks for `seconds` [s] in short polls (GraphClient.spin_for blocks up to 0.1 s)."""
+    end = time.monotonic() + seconds
+    poll_until(graph, lambda: time.monotonic() >= end, seconds + 1.0, "pause")

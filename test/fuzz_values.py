@@ -131,7 +131,7 @@ class Mutator:
     Args:
         base: the valid message; never modified.
         seed: numpy Generator seed (same seed, same base: the same mutants).
-        skip: field paths (prefixes) not to mutate.
+        skip: fields not to mutate: 'header' (and all inside it), 'data[' (its elements only).
     """
 
     def __init__(self, base, seed: int, skip: tuple[str, ...] = ()) -> None:
@@ -139,7 +139,8 @@ class Mutator:
         self.rng = np.random.default_rng(seed)
         self.skip = skip
         self.candidates = [c for c in self._candidates(base, "") if not any(
-            c[0] == s or c[0].startswith(s + ".") or c[0].startswith(s + "[") for s in skip)]
+            c[0] == s or c[0].startswith(s if s.endswith("[") else s + ".") or c[0].startswith(s + "[")
+            for s in skip)]
 
     # ---------------------------------------------------------------- what can be mutated
     def _candidates(self, msg, prefix: str) -> list[tuple[str, str, object]]:
