@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import lockstep
+from pbd_grasp import limits, lockstep
 from pbd_grasp.control import ControllerParams, HybridController
 from pbd_grasp.execution import EpisodeLog, controller_setup
 from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
@@ -32,6 +32,7 @@ from pbd_grasp.vocabulary import (
     ACTUATED_JOINTS,
     FAILED,
     HAND_DOF_NAMES,
+    NS_PER_S,
     PAD_NAMES,
     SETTLED,
     TICK_S,
@@ -141,9 +142,12 @@ class HybridControllerNode(CellNode):
         if len(pos) != len(names):
             self.law.reject("/hand/joint_states: position and name differ in length")
             return
+        stamp = msg.header.stamp
+        if stamp.nanosec >= NS_PER_S:  # malformed: it would read as another tick
+            self.law.reject(f"/hand/joint_states: {limits.stamp(stamp)}")
+            return
         idx = self._js_index
-        self._act(self.pairing.joints(stamp_ns(msg.header.stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]],
-                                                                   pos[idx[3]])))
+        self._act(self.pairing.joints(stamp_ns(stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]])))
 
     def _index_joints(self, names) -> bool:
         try:
@@ -163,7 +167,11 @@ class HybridControllerNode(CellNode):
         if pads != _PAD_NAMES and pads:  # named: in PAD_NAMES order; unnamed: by position
             self.law.reject(f"/hand/tactile: pad_names {list(pads)[:4]} are not {_PAD_NAMES}")
             return
-        self._act(self.pairing.tactile_half(stamp_ns(msg.header.stamp), msg.tick, (force[0], force[1], force[2])))
+        stamp = msg.header.stamp
+        if stamp.nanosec >= NS_PER_S:
+            self.law.reject(f"/hand/tactile: {limits.stamp(stamp)}")
+            return
+        self._act(self.pairing.tactile_half(stamp_ns(stamp), msg.tick, (force[0], force[1], force[2])))
 
     def _act(self, action: str) -> None:
         if action == lockstep.STEP:
