@@ -203,3 +203,10 @@ def pause(graph, seconds: float) -> None:
     """Serve callbacks for `seconds` [s] in short polls (GraphClient.spin_for blocks up to 0.1 s)."""
     end = time.monotonic() + seconds
     poll_until(graph, lambda: time.monotonic() >= end, seconds + 1.0, "pause")
+
+
+def wait_matched(graph, *publishers, timeout_s: float = 20.0) -> None:
+    """Until each publisher's writer has matched a reader (the graph's subscriber count can come
+    earlier: what a volatile writer publishes before the match is lost)."""
+    poll_until(graph, lambda: all(p.get_subscription_count() > 0 for p in publishers), timeout_s,
+               f"readers of {[p.topic_name for p in publishers]} matched")

@@ -10,9 +10,12 @@ from pbd_grasp_msgs.msg import HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import StartDemonstration
 from sensor_msgs.msg import JointState
 
+from pbd_grasp.glove.demonstration import generate_demonstration
+from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.ros.qos import EVENTS, STREAM, reader
 from pbd_grasp.vocabulary import OBJECTS
+from pbd_grasp.vocabulary import TablePose as TP
 
 SEED = 17
 COUNT = 560
@@ -82,6 +85,16 @@ def test_fuzz_glove(launch_node, launcher, graph, tmp_path):
         if answer.accepted or "already" not in answer.message:
             tally.fail("start_demonstration", "not refused as busy while streaming", mutant, answer.message)
         tally.record("start_demonstration", answer.accepted, ANY, mutant, answer.message[:200])
+    # What the busy node could not show: the in-bound extremes of demonstrator and seed (any uint32)
+    # generate a demonstration (the node's own call, in this process).
+    extremes = {(int(m.msg.demonstrator), int(m.msg.seed)) for _, m in good
+                if {"demonstrator", "seed"} & set(m.paths)}
+    for demonstrator, seed in sorted(extremes):
+        try:
+            generate_demonstration("power_sphere", "orange", TP(0.1, 0.0), TP(-0.1, 0.1), demonstrator, seed,
+                                   Variability.default(), 100.0)
+        except Exception as exc:  # noqa: BLE001 - the request would have been accepted, then failed
+            tally.fail("start_demonstration", f"demonstrator {demonstrator}, seed {seed}: {exc}"[:200])
     if not process.alive:
         tally.fail("glove", "crash", detail=process.tail())
     tally.report()

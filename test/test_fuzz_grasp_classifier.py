@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from fuzz_harness import ANY, BAD, OK, Tally, poll_until, stamp_ok, within
+from fuzz_harness import ANY, BAD, OK, Tally, pause, poll_until, stamp_ok, wait_matched, within
 from fuzz_values import Mutator, relative_stamp
 from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
@@ -95,8 +95,8 @@ def test_fuzz_grasp_classifier(launch_node, launcher, graph, tmp_path):
     out = graph.collect(HumanGrasp, "/grasp/human", LATCHED)
     joints = graph.node.create_publisher(JointState, "/glove/joint_states", STREAM)
     wrist = graph.node.create_publisher(PoseStamped, "/glove/tracker/wrist", STREAM)
-    graph.wait_for_subscribers({"/glove/joint_states": 1, "/glove/tracker/wrist": 1}, 20.0)
-    graph.spin_for(0.5)
+    wait_matched(graph, joints, wrist)
+    pause(graph, 0.5)
 
     demo = generate_demonstration("thumb_index_finger", "bottle", TablePose(0.0, 0.1), TablePose(0.2, -0.1),
                                   1003, 21, Variability.default())

@@ -2,7 +2,7 @@
 must give an executable plan; afterwards a valid event still gives the mapped plan."""
 from __future__ import annotations
 
-from fuzz_harness import BAD, OK, Deadline, LogWatch, Tally, call, on_table, poll_until, warm_up
+from fuzz_harness import BAD, OK, Deadline, LogWatch, Tally, call, on_table, poll_until, wait_matched, warm_up
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan, HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import PlanGrasp
@@ -68,7 +68,7 @@ def test_fuzz_grasp_mapper(launch_node, launcher, graph, tmp_path):
         tally.record("plan_grasp", answer.success, request_expect(req.grasp, req.object_name, req.object_pose),
                      mutant, answer.message[:200])
 
-    graph.wait_for_subscribers({"/demo/event": 1}, 10.0)
+    wait_matched(graph, events)
     watch = LogWatch(process.log_path)
     base_event = DemonstrationEvent(demonstration_id="ev", object_name="mug", grasp=_grasp(),
                                     from_pose=TablePose(x=0.1), to_pose=TablePose(x=-0.1, y=0.2, phi=0.5))

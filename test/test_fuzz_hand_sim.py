@@ -6,7 +6,20 @@ from __future__ import annotations
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzz_harness import ANY, BAD, OK, Deadline, Tally, approach_ok, call, on_table, preshape_ok, warm_up, within
+from fuzz_harness import (
+    ANY,
+    BAD,
+    OK,
+    Deadline,
+    Tally,
+    approach_ok,
+    call,
+    on_table,
+    preshape_ok,
+    wait_matched,
+    warm_up,
+    within,
+)
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
@@ -193,7 +206,7 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
             tally.unsendable("effort_command")
     expected_counts = {"stale": 0, "future": 0, "rejected": 0}
     n_before, n_tac = len(results), len(tactile)
-    graph.wait_for_subscribers({"/hand/effort_command": 1}, 10.0)
+    wait_matched(graph, commands)
     answer = call(graph, tally, ExecuteGrasp, "/hand_sim/execute_grasp",
                   ExecuteGrasp.Request(plan=orange_plan("fz-cmd", len(sendable))))
     assert answer is not None and answer.accepted, answer

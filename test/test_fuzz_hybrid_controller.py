@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzz_harness import ANY, BAD, OK, Deadline, LogWatch, Tally, poll_until, stamp_ok, within
+from fuzz_harness import ANY, BAD, OK, Deadline, LogWatch, Tally, pause, poll_until, stamp_ok, wait_matched, within
 from fuzz_values import Mutator, relative_stamp
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, TactileArray
 from sensor_msgs.msg import JointState
@@ -107,6 +107,20 @@ def _diag(msgs) -> dict:
     return {}
 
 
+def start_episode(graph, peer, process, plan_id: str) -> None:
+    """peer.start_episode once the plan's writer has matched the node's reader (the graph's
+    subscriber count can come first: a sample published then may never arrive)."""
+    poll_until(graph, lambda: peer.plan_pub.get_subscription_count() > 0
+               and peer.state_out.js_pub.get_subscription_count() > 0
+               and peer.state_out.tac_pub.get_subscription_count() > 0, 20.0, "the controller's readers matched")
+    try:
+        peer.start_episode(plan_id, [0.3, 0.0, 0.0, 0.0], duration_s=EPISODE_S)
+    except GraphTimeout as exc:
+        last = peer.status[-1] if peer.status else None
+        raise AssertionError(f"{exc}; last status {last and (last.plan_id, last.phase)}, "
+                             f"{len(peer.status)} statuses; node log:\n{process.tail(8)}") from None
+
+
 def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
     process = launch_node("hybrid_controller", PARAMS, topics=["/hand/effort_command"])
     tally = Tally("hybrid_controller", tmp_path, SEED)
@@ -115,10 +129,11 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
     diagnostics = graph.collect(DiagnosticArray, "/diagnostics", STATUS)
     results = graph.node.create_publisher(GraspResult, "/grasp/result", EVENTS)
     peer.wait_for_controller()
+    wait_matched(graph, results)
     deadline = Deadline(20.0)
 
     # ---- the state streams, in one episode: tick k gets one mutated half and the other valid.
-    peer.start_episode("fz-states", [0.3, 0.0, 0.0, 0.0], duration_s=EPISODE_S)
+    start_episode(graph, peer, process, "fz-states")
     js_mutants = Mutator(_state_messages(0)[0], SEED).mutants(COUNTS["joint_states"])
     tac_mutants = Mutator(_state_messages(0)[1], SEED + 1).mutants(COUNTS["tactile"])
     queue = [("joint_states", m) for m in js_mutants] + [("tactile", m) for m in tac_mutants]
@@ -192,11 +207,11 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
             continue
         results.publish(mutant.msg)
         tally.record("result", True, ANY, mutant)
-    graph.spin_for(0.5)
+    pause(graph, 0.5)
     assert process.alive, process.tail()
 
     # ---- valid states of a new plan get the hand-computed torques.
-    peer.start_episode("fz-final", [0.3, 0.0, 0.0, 0.0], duration_s=EPISODE_S)
+    start_episode(graph, peer, process, "fz-final")
     for k in range(20):
         peer.command = None
         peer.send_state(k, positions(Q), NO_TOUCH)

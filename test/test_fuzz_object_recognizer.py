@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from fuzz_harness import ANY, BAD, OK, Deadline, Tally, call, pause, poll_until, stamp_ok, warm_up
+from fuzz_harness import ANY, BAD, OK, Deadline, Tally, call, pause, poll_until, stamp_ok, wait_matched, warm_up
 from fuzz_values import Mutator, relative_stamp
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import RecognizeObjects
@@ -65,8 +65,7 @@ def test_fuzz_object_recognizer(launch_node, launcher, graph, tmp_path):
     humans = graph.node.create_publisher(HumanGrasp, "/grasp/human", LATCHED)
     detections = graph.collect(ObjectDetectionArray, "/objects/detections", LATCHED)
     events = graph.collect(DemonstrationEvent, "/demo/event", EVENTS)
-    graph.wait_for_subscribers({"/camera/image_raw": 1, "/demo/phase": 1, "/camera/camera_info": 1,
-                                "/grasp/human": 1}, 20.0)
+    wait_matched(graph, images, infos, phases, humans)
     ack = Duration(seconds=2.0)
 
     def deliver(publisher, msg) -> None:

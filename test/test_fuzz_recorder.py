@@ -8,7 +8,7 @@ import math
 import os
 import signal
 
-from fuzz_harness import OK, Tally
+from fuzz_harness import OK, Tally, wait_matched
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, HandCommand, TactileArray
 from rclpy.duration import Duration
@@ -49,6 +49,7 @@ def test_fuzz_recorder(launcher, graph, tmp_path):
     publishers = {topic: graph.node.create_publisher(cls, topic, qos) for topic, (cls, _, _) in TOPICS.items()}
     recorder = launcher.start("recorder", {"output": str(bag), "include_regex": "/fuzz/.*"})
     graph.wait_for_subscriber("recorder", r"(?!/fuzz/).*", 30.0)
+    wait_matched(graph, *publishers.values())
     sent: dict[str, list] = {topic: [] for topic in TOPICS}
     for i, (topic, (cls, base, count)) in enumerate(TOPICS.items()):
         for mutant in [None] + Mutator(base, SEED + i).mutants(count):
