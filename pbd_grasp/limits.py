@@ -8,6 +8,7 @@ Units: [m], [rad], [N], [N m], [s].
 from __future__ import annotations
 
 import math
+import re
 
 from pbd_grasp.vocabulary import Approach, TablePose
 
@@ -77,6 +78,18 @@ def stamp(stamp) -> str:
     if not 0 <= stamp.nanosec < 1_000_000_000:
         return f"time stamp {stamp.sec} s {stamp.nanosec} ns is malformed (nanosec must be < 1e9)"
     return ""
+
+
+_NOT_FILE_SAFE = re.compile(r"[^A-Za-z0-9._-]")
+MAX_FILE_STEM = 120  # characters of a file name made from an id (a file system allows 255 bytes)
+
+
+def file_stem(name: str, default: str) -> str:
+    """`name` (a plan id, ...) as one file name inside a folder: characters other than letters, digits,
+    '.', '_' and '-' become '_', leading dots are dropped, at most MAX_FILE_STEM characters; `default`
+    when nothing is left. Ids made of those characters stay as they are."""
+    stem = _NOT_FILE_SAFE.sub("_", name).lstrip(".")[:MAX_FILE_STEM]
+    return stem or default
 
 
 def table_pose(name: str, pose: TablePose) -> TablePose:

@@ -302,7 +302,7 @@ class HandSimNode(CellNode):
             return
         try:
             Path(folder).mkdir(parents=True, exist_ok=True)
-            self.sim.snapshot_png(Path(folder) / f"{plan_id or 'grasp'}.png")
+            self.sim.snapshot_png(Path(folder) / f"{limits.file_stem(plan_id, 'grasp')}.png")
         except Exception as exc:  # noqa: BLE001 - a failed snapshot must not stop the cell
             self.get_logger().error(f"snapshot failed: {exc}")
 

@@ -124,7 +124,7 @@ class HybridControllerNode(CellNode):
         if self._log is not None:
             self._log.truncate(self._log_rows)
             self._log.contact_time_s = self.law.contact_time_s
-            path = Path(self.p["episode_log_dir"]) / f"{self.plan_id or 'episode'}.npz"
+            path = Path(self.p["episode_log_dir"]) / f"{limits.file_stem(self.plan_id, 'episode')}.npz"
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 self._log.save(path)
