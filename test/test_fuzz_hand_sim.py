@@ -20,7 +20,7 @@ from fuzz_harness import (
     warm_up,
     within,
 )
-from fuzz_values import Mutator
+from fuzz_values import LONG_STRING, Mutator
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
 
@@ -151,7 +151,7 @@ def _diagnostics(msgs) -> dict | None:
 
 
 def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
-    process = launch_node("hand_sim", PARAMS, services=SERVICES)
+    process = launch_node("hand_sim", dict(PARAMS, snapshot_dir=str(tmp_path / "snapshots")), services=SERVICES)
     tally = Tally("hand_sim", tmp_path, SEED)
     results = graph.collect(GraspResult, "/grasp/result", EVENTS)
     tactile = graph.collect(TactileArray, "/hand/tactile", LOCKSTEP)
@@ -236,23 +236,36 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
     if got != expected_counts:  # a shortfall is a bad command stepped the simulator: a silent accept
         tally.fail("effort_command", "drop counters differ", detail=f"expected {expected_counts}, got {got}")
 
-    # A valid episode under a trivial controller after both bursts.
-    n_before, n_tac = len(results), len(tactile)
-    answer = call(graph, tally, ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(
-        plan=orange_plan("fz-final", 40)))
-    assert answer is not None and answer.accepted, answer
-    answered = -1
+    def episode(plan_id: str, ticks: int):
+        """A valid episode under a trivial controller (constant torques); its GraspResult."""
+        n_before, n_tac = len(results), len(tactile)
+        answer = call(graph, tally, ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(
+            plan=orange_plan(plan_id, ticks)))
+        assert answer is not None and answer.accepted, answer
+        answered = -1
 
-    def step() -> bool:
-        nonlocal answered
-        if len(tactile) > n_tac and tactile[-1].tick > answered:
-            answered = tactile[-1].tick
-            commands.publish(HandCommand(tick=answered, plan_id="fz-final", joint_names=list(HAND_DOF_NAMES),
-                                         effort=CLOSE))
-        return any(r.plan_id == "fz-final" for r in results[n_before:])
+        def step() -> bool:
+            nonlocal answered
+            if len(tactile) > n_tac and tactile[-1].tick > answered:
+                answered = tactile[-1].tick
+                commands.publish(HandCommand(tick=answered, plan_id=plan_id, joint_names=list(HAND_DOF_NAMES),
+                                             effort=CLOSE))
+            return any(r.plan_id == plan_id for r in results[n_before:])
 
-    graph.spin_until(step, 30.0, "the valid episode's result")
-    final = next(r for r in results[n_before:] if r.plan_id == "fz-final")
+        graph.spin_until(step, 30.0, f"the result of episode {plan_id[:40]!r}")
+        return next(r for r in results[n_before:] if r.plan_id == plan_id)
+
+    # Plan ids become snapshot file names: none may land outside snapshot_dir (../, an absolute path)
+    # or stop the node (4 kB).
+    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", LONG_STRING):
+        episode(plan_id, 5)
+        tally.record("execute_grasp", True, ANY, None)
+    strays = [p for p in tmp_path.rglob("*.png") if tmp_path / "snapshots" not in p.parents]
+    if strays:
+        tally.fail("execute_grasp", "a snapshot was written outside snapshot_dir", detail=str(strays))
+
+    # A valid episode after both bursts.
+    final = episode("fz-final", 40)
     if final.outcome not in OUTCOMES or final.timeouts or abs(final.sim_time - 0.04) > 1e-6:
         tally.fail("execute_grasp", "a valid episode went wrong",
                    detail=f"{final.outcome} {final.message} timeouts {final.timeouts} sim_time {final.sim_time}")

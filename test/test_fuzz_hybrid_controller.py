@@ -9,7 +9,7 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from fuzz_harness import ANY, BAD, OK, Deadline, LogWatch, Tally, pause, poll_until, stamp_ok, wait_matched, within
-from fuzz_values import Mutator, relative_stamp
+from fuzz_values import LONG_STRING, UNICODE, Mutator, relative_stamp
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, TactileArray
 from sensor_msgs.msg import JointState
 from test_fuzz_hand_sim import plan_expect
@@ -122,7 +122,8 @@ def start_episode(graph, peer, process, plan_id: str) -> None:
 
 
 def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
-    process = launch_node("hybrid_controller", PARAMS, topics=["/hand/effort_command"])
+    process = launch_node("hybrid_controller", dict(PARAMS, episode_log_dir=str(tmp_path / "episode_logs")),
+                          topics=["/hand/effort_command"])
     tally = Tally("hybrid_controller", tmp_path, SEED)
     peer = LockstepPeer(graph)
     peer.keep_commands = True
@@ -199,6 +200,23 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
             break
         accepted = f"episode '{plan_id}'" in watch.text[-20000:]
         tally.record("episode", accepted, verdict, mutant)
+
+    # ---- plan ids as file names: each episode's log is <episode_log_dir>/<plan_id>.npz; an id must
+    # not put it anywhere else (../, an absolute path) nor stop the node (4 kB, unicode, '').
+    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", "sub/dir", LONG_STRING, UNICODE, ""):
+        n_logged = watch.poll().count("episode log")
+        start_episode(graph, peer, process, plan_id) if plan_id else peer.plan_pub.publish(_plan(""))
+        results.publish(GraspResult(plan_id=plan_id))
+        try:
+            poll_until(graph, lambda: watch.poll().count("episode log") > n_logged
+                       or "cannot write the episode log" in watch.text[-6000:], 5.0, "the episode log")
+        except GraphTimeout:
+            tally.fail("episode", "no episode log written or refused", detail=repr(plan_id[:40]))
+        tally.record("episode", True, ANY, None)
+    logs = tmp_path / "episode_logs"
+    strays = [p for p in tmp_path.rglob("*.npz") if logs not in p.parents]
+    if strays:
+        tally.fail("episode", "an episode log was written outside episode_log_dir", detail=str(strays))
 
     # ---- /grasp/result: information only (ends the episode of its plan_id); the node must live on.
     for mutant in Mutator(GraspResult(plan_id="fz-other"), SEED + 3).mutants(COUNTS["result"]):
