@@ -210,3 +210,8 @@ def wait_matched(graph, *publishers, timeout_s: float = 20.0) -> None:
     earlier: what a volatile writer publishes before the match is lost)."""
     poll_until(graph, lambda: all(p.get_subscription_count() > 0 for p in publishers), timeout_s,
                f"readers of {[p.topic_name for p in publishers]} matched")
+
+
+def fuzz_seed(base: int) -> int:
+    """The test's seed: `base`, shifted by PBD_GRASP_FUZZ_SEED when set (to explore other mutants)."""
+    return base + int(os.environ.get("PBD_GRASP_FUZZ_SEED", "0"))

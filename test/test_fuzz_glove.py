@@ -4,7 +4,7 @@ bound go first, while the node is idle (each must be refused with the reason), t
 (it must stream: ground truth and samples), then the in-bound mutants (refused as busy)."""
 from __future__ import annotations
 
-from fuzz_harness import ANY, BAD, OK, Deadline, Tally, call, on_table, poll_until, warm_up
+from fuzz_harness import ANY, BAD, OK, Deadline, Tally, call, fuzz_seed, on_table, poll_until, warm_up
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import StartDemonstration
@@ -17,7 +17,7 @@ from pbd_grasp.ros.qos import EVENTS, STREAM, reader
 from pbd_grasp.vocabulary import OBJECTS
 from pbd_grasp.vocabulary import TablePose as TP
 
-SEED = 17
+SEED = fuzz_seed(17)
 COUNT = 560
 SERVICE = "/glove/start_demonstration"
 

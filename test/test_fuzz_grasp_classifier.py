@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from fuzz_harness import ANY, BAD, OK, Tally, pause, poll_until, stamp_ok, wait_matched, within
+from fuzz_harness import ANY, BAD, OK, Tally, fuzz_seed, pause, poll_until, stamp_ok, wait_matched, within
 from fuzz_values import Mutator, relative_stamp
 from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
@@ -26,7 +26,7 @@ from pbd_grasp.parameters import schema_of, section
 from pbd_grasp.ros.qos import LATCHED, STREAM
 from pbd_grasp.vocabulary import TablePose, set_stamp, stamp_s
 
-SEED = 15
+SEED = fuzz_seed(15)
 COUNTS = {"joint_states": 320, "wrist": 230}
 T0_NS = 100 * 10 ** 9
 # One wrist orientation for the whole stream (x, y, z, w): which wrist sample a joint sample pairs

@@ -2,7 +2,19 @@
 must give an executable plan; afterwards a valid event still gives the mapped plan."""
 from __future__ import annotations
 
-from fuzz_harness import BAD, OK, Deadline, LogWatch, Tally, call, on_table, poll_until, wait_matched, warm_up
+from fuzz_harness import (
+    BAD,
+    OK,
+    Deadline,
+    LogWatch,
+    Tally,
+    call,
+    fuzz_seed,
+    on_table,
+    poll_until,
+    wait_matched,
+    warm_up,
+)
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan, HumanGrasp, TablePose
 from pbd_grasp_msgs.srv import PlanGrasp
@@ -13,7 +25,7 @@ from pbd_grasp.graph.client import GraphTimeout
 from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import OBJECTS
 
-SEED = 14
+SEED = fuzz_seed(14)
 COUNTS = {"plan_grasp": 300, "event": 220}
 
 

@@ -14,6 +14,7 @@ from fuzz_harness import (
     Tally,
     approach_ok,
     call,
+    fuzz_seed,
     on_table,
     preshape_ok,
     wait_matched,
@@ -29,7 +30,7 @@ from pbd_grasp.ros.qos import EVENTS, LOCKSTEP, STATUS
 from pbd_grasp.sim import scene
 from pbd_grasp.vocabulary import BARRETT_GRASPS, HAND_DOF_NAMES, OBJECTS, OUTCOMES, STRATEGIES, TICK_S, VARIANTS
 
-SEED = 12
+SEED = fuzz_seed(12)
 SCENE = (("orange", (0.0, 0.0, 0.0)), ("mug", (0.1, 0.05, 0.0)))
 PARAMS = {"camera_rate_hz": 0.0, "object_names": [n for n, _ in SCENE],
           "object_poses": [v for _, p in SCENE for v in p], "tick_timeout_s": 5.0, "start_timeout_s": 2.0}

@@ -8,7 +8,20 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzz_harness import ANY, BAD, OK, Deadline, LogWatch, Tally, pause, poll_until, stamp_ok, wait_matched, within
+from fuzz_harness import (
+    ANY,
+    BAD,
+    OK,
+    Deadline,
+    LogWatch,
+    Tally,
+    fuzz_seed,
+    pause,
+    poll_until,
+    stamp_ok,
+    wait_matched,
+    within,
+)
 from fuzz_values import LONG_STRING, UNICODE, Mutator, relative_stamp
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, TactileArray
 from sensor_msgs.msg import JointState
@@ -31,7 +44,7 @@ from pbd_grasp.vocabulary import (
     set_stamp,
 )
 
-SEED = 13
+SEED = fuzz_seed(13)
 PARAMS = {"gains": [2.0, 0.05, 0.5, 0.5], "close_force_n": 3.0, "torque_limit_nm": [10.0] * 4,
           "watchdog_s": 5.0, "watchdog_action": "hold"}
 Q = (0.1, 0.4, 0.6, 0.5)  # spread, f1, f2, f3 proximal [rad]

@@ -7,7 +7,20 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from fuzz_harness import ANY, BAD, OK, Deadline, Tally, call, pause, poll_until, stamp_ok, wait_matched, warm_up
+from fuzz_harness import (
+    ANY,
+    BAD,
+    OK,
+    Deadline,
+    Tally,
+    call,
+    fuzz_seed,
+    pause,
+    poll_until,
+    stamp_ok,
+    wait_matched,
+    warm_up,
+)
 from fuzz_values import Mutator, relative_stamp
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import RecognizeObjects
@@ -19,7 +32,7 @@ from pbd_grasp.graph.client import GraphTimeout
 from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED
 from pbd_grasp.vocabulary import ObjectPlacement, TablePose, set_stamp
 
-SEED = 16
+SEED = fuzz_seed(16)
 COUNTS = {"image": 80, "recognize": 30, "phase": 30, "camera_info": 230, "human": 230}
 SCENE = [ObjectPlacement("zip_disc_box", TablePose(0.18, 0.15, 0.3)),
          ObjectPlacement("orange", TablePose(-0.22, -0.14, 0.0))]

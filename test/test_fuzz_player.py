@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from fuzz_harness import BAD, OK, Tally, poll_until
+from fuzz_harness import BAD, OK, Tally, fuzz_seed, poll_until
 from fuzz_values import LONG_STRING, UNICODE
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
@@ -19,7 +19,7 @@ from pbd_grasp.graph.processes import Launcher
 from pbd_grasp.parameters.player import SCHEMA
 from pbd_grasp.ros.qos import LOCKSTEP
 
-SEED = 19
+SEED = fuzz_seed(19)
 COUNT = 520
 TOPIC = "/fuzz/joint_states"
 _VALUES = [float("nan"), float("inf"), float("-inf"), 1e300, -1e300, -1.0, 0.0, 1.0, 0, -1, 2 ** 63, 2 ** 31,

@@ -8,7 +8,7 @@ import math
 import os
 import signal
 
-from fuzz_harness import OK, Tally, wait_matched
+from fuzz_harness import OK, Tally, fuzz_seed, wait_matched
 from fuzz_values import Mutator
 from pbd_grasp_msgs.msg import GraspPlan, GraspResult, HandCommand, TactileArray
 from rclpy.duration import Duration
@@ -19,7 +19,7 @@ from pbd_grasp.bag import BagReader
 from pbd_grasp.ros.qos import reliable
 from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, PAD_NAMES
 
-SEED = 18
+SEED = fuzz_seed(18)
 TOPICS = {  # topic: (type, valid base, mutants)
     "/fuzz/joint_states": (JointState, JointState(name=list(JOINT_NAMES), position=[0.1] * 7), 130),
     "/fuzz/effort_command": (HandCommand, HandCommand(plan_id="p", joint_names=list(HAND_DOF_NAMES),
