@@ -29,6 +29,7 @@ _S_LO, _S_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.SPREAD_RA
 _P_LO, _P_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.PROXIMAL_RANGE_RAD, (-1, 1)))
 _F_HI = limits.MAX_PAD_FORCE_N
 
+
 @dataclass(frozen=True)
 class Setpoints:
     """Set-points of one grasp.
