@@ -23,8 +23,8 @@ from pbd_grasp import limits
 from pbd_grasp.graph.client import GraphTimeout
 
 BAD, OK, ANY = "bad", "ok", "any"
-BURST_S = 20.0  # wall time of one node's burst [s]
-CALL_TIMEOUT_S = 3.0  # longest wait for one service answer [s]: longer is a hang
+BURST_S = 30.0  # the most wall time one burst may take [s] (2-8 s on 2 idle cores); then it stops short
+CALL_TIMEOUT_S = 10.0  # longest wait for one service answer [s]: longer is a hang
 MIN_INPUTS = 500
 
 

@@ -41,7 +41,7 @@ def test_fuzz_glove(launch_node, launcher, graph, tmp_path):
     samples = graph.collect(JointState, "/glove/joint_states", reader(STREAM))
     refused = warm_up(graph, StartDemonstration, SERVICE, StartDemonstration.Request(grasp_type="fist"))
     assert not refused.accepted and "fist" in refused.message
-    deadline = Deadline(20.0)
+    deadline = Deadline()
     mutants = []
     for mutant in Mutator(_base(), SEED).mutants(COUNT):
         if mutant.sendable:

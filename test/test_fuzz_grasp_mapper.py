@@ -61,7 +61,7 @@ def test_fuzz_grasp_mapper(launch_node, launcher, graph, tmp_path):
     events = graph.node.create_publisher(DemonstrationEvent, "/demo/event", EVENTS)
     base = PlanGrasp.Request(grasp=_grasp(), object_name="mug", object_pose=TablePose(x=0.1, y=-0.1, phi=0.3))
     assert warm_up(graph, PlanGrasp, "/grasp_mapper/plan_grasp", base).success
-    deadline = Deadline(20.0)
+    deadline = Deadline()
 
     for mutant in Mutator(base, SEED).mutants(COUNTS["plan_grasp"]):
         if deadline.over:

@@ -9,6 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from fuzz_harness import (
     ANY,
     BAD,
+    BURST_S,
     OK,
     Deadline,
     Tally,
@@ -165,7 +166,7 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
         if answer is not None and not answer.success:
             tally.fail("reset_scene", "a valid scene was refused", detail=answer.message)
 
-    deadline = Deadline(2 * 20.0)  # services and the command stream: two bursts
+    deadline = Deadline(2 * BURST_S)  # services and the command stream: two bursts
     bursts = [
         ("reset_scene", ResetScene, base_reset(), reset_expect, "success"),
         ("move_object", MoveObject, MoveObject.Request(object_name="mug", pose=TablePose(x=0.1, y=-0.06, phi=0.5)),

@@ -144,7 +144,7 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
     results = graph.node.create_publisher(GraspResult, "/grasp/result", EVENTS)
     peer.wait_for_controller()
     wait_matched(graph, results)
-    deadline = Deadline(20.0)
+    deadline = Deadline()
 
     # ---- the state streams, in one episode: tick k gets one mutated half and the other valid.
     start_episode(graph, peer, process, "fz-states")

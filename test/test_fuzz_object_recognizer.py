@@ -89,7 +89,7 @@ def test_fuzz_object_recognizer(launch_node, launcher, graph, tmp_path):
 
     answer = warm_up(graph, RecognizeObjects, SERVICE, RecognizeObjects.Request(snapshot=""))
     assert not answer.success and "no camera image" in answer.message
-    deadline = Deadline(20.0)
+    deadline = Deadline()
 
     # ---- camera_info and grasp/human: stored (the first camera_info is compared with the model's
     # camera, the latest human grasp rides on the next event); nothing to refuse, the node must live on.
