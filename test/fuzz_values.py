@@ -8,7 +8,7 @@ base message, `Mutator(base, seed).mutants(n)` returns n seeded mutants, each th
   integers    the width's min and max, -1 for signed types, 0
   bool        the other value
   string      '', 4 kB, an unknown name, unicode
-  sequences   empty, oversized (10 000 elements, or twice the base), one too many, one too few;
+  sequences   empty, oversized (10 000 elements more than the base), one too many, one too few;
               then the first element's fields, recursively
   fixed arrays  each element (a wrong length is not representable: counted as not sendable)
   builtin_interfaces/Time  2^31 - 1 s (far future), 0 (far past), negative seconds,
@@ -163,7 +163,7 @@ class Mutator:
             n = len(value)
             if isinstance(slot, AbstractSequence):
                 out.append((path, "empty_array", (0, element)))
-                out.append((path, "oversized", (max(OVERSIZED, 2 * n), element)))
+                out.append((path, "oversized", (n + OVERSIZED, element)))
                 out.append((path, "one_more", (n + 1, element)))
                 if n > 0:
                     out.append((path, "one_less", (n - 1, element)))

@@ -49,6 +49,10 @@ def _image(array: np.ndarray, frame_id: str = "table_cam_optical", stamp_ns: int
     return msg
 
 
+class Stalled(RuntimeError):
+    """A message was not acknowledged by the node's reader in time (the transport stalled)."""
+
+
 def image_expect(msg) -> str:
     """The recognizer takes an rgb8 image of the trained camera's size (640 x 480), rows of `step` bytes."""
     if msg.encoding != "rgb8" or (msg.width, msg.height) != (640, 480):
@@ -85,99 +89,103 @@ def test_fuzz_object_recognizer(launch_node, launcher, graph, tmp_path):
         """Publish and wait until the node's reader has it (so it is taken before what follows)."""
         publisher.publish(msg)
         if not publisher.wait_for_all_acked(ack):
-            tally.fail(publisher.topic_name, "not acknowledged within 2 s (hang)")
+            raise Stalled(f"{publisher.topic_name}: not acknowledged within 2 s; node log:\n{process.tail(3)}")
 
     answer = warm_up(graph, RecognizeObjects, SERVICE, RecognizeObjects.Request(snapshot=""))
     assert not answer.success and "no camera image" in answer.message
     deadline = Deadline()
 
-    # ---- camera_info and grasp/human: stored (the first camera_info is compared with the model's
-    # camera, the latest human grasp rides on the next event); nothing to refuse, the node must live on.
-    for target, publisher, base, count in (
-            ("camera_info", infos, CameraInfo(height=480, width=640, k=[500.0, 0, 320, 0, 500, 240, 0, 0, 1]),
-             COUNTS["camera_info"]),
-            ("human", humans, HumanGrasp(demonstration_id="d", grasp_type="tripod", cutkosky_number=14,
-                                         class_names=list(GRASP_TYPES)), COUNTS["human"])):
-        for mutant in Mutator(base, SEED + len(target)).mutants(count):
+    try:
+        # ---- camera_info and grasp/human: stored (the first camera_info is compared with the model's
+        # camera, the latest human grasp rides on the next event); nothing to refuse, the node must live on.
+        for target, publisher, base, count in (
+                ("camera_info", infos, CameraInfo(height=480, width=640, k=[500.0, 0, 320, 0, 500, 240, 0, 0, 1]),
+                 COUNTS["camera_info"]),
+                ("human", humans, HumanGrasp(demonstration_id="d", grasp_type="tripod", cutkosky_number=14,
+                                             class_names=list(GRASP_TYPES)), COUNTS["human"])):
+            for mutant in Mutator(base, SEED + len(target)).mutants(count):
+                if not mutant.sendable:
+                    tally.unsendable(target)
+                    continue
+                publisher.publish(mutant.msg)
+                tally.record(target, True, ANY, mutant)
+                graph.executor.spin_once(timeout_sec=0.001)
+        pause(graph, 0.3)
+        assert process.alive, process.tail()
+
+        # ---- images: each mutant, then a recognition of the latest image over the service.
+        # (pixel values are not mutated: any byte is a pixel; the image's shape, encoding and size are)
+        for mutant in Mutator(_image(before_rgb), SEED, skip=("data[",)).mutants(COUNTS["image"]):
+            if deadline.over:
+                break
             if not mutant.sendable:
-                tally.unsendable(target)
+                tally.unsendable("image")
                 continue
-            publisher.publish(mutant.msg)
-            tally.record(target, True, ANY, mutant)
-            graph.executor.spin_once(timeout_sec=0.001)
-    pause(graph, 0.3)
-    assert process.alive, process.tail()
+            deliver(images, mutant.msg)
+            answer = call(graph, tally, RecognizeObjects, SERVICE, RecognizeObjects.Request(snapshot=""))
+            if answer is None:
+                break
+            if not answer.success and not answer.message:
+                tally.fail("image", "refused without a reason", mutant)
+            tally.record("image", answer.success, image_expect(mutant.msg), mutant, answer.message[:200])
 
-    # ---- images: each mutant, then a recognition of the latest image over the service.
-    # (pixel values are not mutated: any byte is a pixel; the image's shape, encoding and size are)
-    for mutant in Mutator(_image(before_rgb), SEED, skip=("data[",)).mutants(COUNTS["image"]):
-        if deadline.over:
-            break
-        if not mutant.sendable:
-            tally.unsendable("image")
-            continue
-        deliver(images, mutant.msg)
-        answer = call(graph, tally, RecognizeObjects, SERVICE, RecognizeObjects.Request(snapshot=""))
-        if answer is None:
-            break
-        if not answer.success and not answer.message:
-            tally.fail("image", "refused without a reason", mutant)
-        tally.record("image", answer.success, image_expect(mutant.msg), mutant, answer.message[:200])
+        # ---- the service's one field.
+        deliver(images, _image(before_rgb))
+        base = RecognizeObjects.Request(snapshot=DemoPhase.BEFORE)
+        for mutant in Mutator(base, SEED + 1).mutants(COUNTS["recognize"]):
+            if deadline.over:
+                break
+            answer = call(graph, tally, RecognizeObjects, SERVICE, mutant.msg)
+            if answer is None:
+                break
+            expected = OK if mutant.msg.snapshot in (DemoPhase.BEFORE, DemoPhase.AFTER, "") else BAD
+            if not answer.success and not answer.message:
+                tally.fail("recognize", "refused without a reason", mutant)
+            tally.record("recognize", answer.success, expected, mutant, answer.message[:200])
 
-    # ---- the service's one field.
-    deliver(images, _image(before_rgb))
-    for mutant in Mutator(RecognizeObjects.Request(snapshot=DemoPhase.BEFORE), SEED + 1).mutants(COUNTS["recognize"]):
-        if deadline.over:
-            break
-        answer = call(graph, tally, RecognizeObjects, SERVICE, mutant.msg)
-        if answer is None:
-            break
-        expected = OK if mutant.msg.snapshot in (DemoPhase.BEFORE, DemoPhase.AFTER, "") else BAD
-        if not answer.success and not answer.message:
-            tally.fail("recognize", "refused without a reason", mutant)
-        tally.record("recognize", answer.success, expected, mutant, answer.message[:200])
+        def recognized_by(image, tag: str, wait_s: float, resends: int) -> bool:
+            """Wait for detections tagged `tag`; an image that came before the busy node took its phase
+            is not recognized for it: send it again (up to `resends` times)."""
+            for attempt in range(resends + 1):
+                try:
+                    poll_until(graph, lambda: any(d.header.frame_id == tag for d in detections), wait_s, tag)
+                    return True
+                except GraphTimeout:
+                    if attempt < resends:
+                        deliver(images, image)
+            return False
 
-    def recognized_by(image, tag: str, wait_s: float, resends: int) -> bool:
-        """Wait for detections tagged `tag`; an image that came before the busy node took its phase
-        is not recognized for it: send it again (up to `resends` times)."""
-        for attempt in range(resends + 1):
-            try:
-                poll_until(graph, lambda: any(d.header.frame_id == tag for d in detections), wait_s, tag)
-                return True
-            except GraphTimeout:
-                if attempt < resends:
-                    deliver(images, image)
-        return False
-
-    # ---- phases: each one, then an image tagged phase-<i> stamped after any phase the node may take;
-    # the image is recognized (detections tagged phase-<i>) only if the phase was taken.
-    verdicts = {}
-    for i, mutant in enumerate(Mutator(DemoPhase(phase=DemoPhase.BEFORE), SEED + 2).mutants(COUNTS["phase"])):
-        if deadline.over:
-            break
-        if not mutant.sendable:
-            tally.unsendable("phase")
-            continue
-        now = time.time_ns()
-        relative_stamp(mutant, "header.stamp", divmod(now, 10 ** 9))
-        tag = f"phase-{i}"
-        verdicts[tag] = (phase_expect(mutant.msg, now), mutant)
-        deliver(phases, mutant.msg)
-        pause(graph, 0.02)  # the idle node takes the phase
-        image = _image(before_rgb, tag, now + int((MAX_PHASE_AHEAD_S + 2.0) * 1e9))
-        deliver(images, image)
-        if verdicts[tag][0] != BAD:  # it may be taken: make sure it is consumed by its own image
-            recognized_by(image, tag, 1.0, resends=1)
-    # a last valid phase and image: everything before it has been handled
-    deliver(phases, DemoPhase(phase=DemoPhase.BEFORE))
-    pause(graph, 0.02)
-    sentinel = _image(before_rgb, "phase-sentinel")
-    deliver(images, sentinel)
-    if not recognized_by(sentinel, "phase-sentinel", 2.0, resends=3):
-        tally.fail("phase", "a valid phase was not taken (its image never recognized)")
-    recognized = {d.header.frame_id for d in detections}
-    for tag, (verdict, mutant) in verdicts.items():
-        tally.record("phase", tag in recognized, verdict, mutant)
+        # ---- phases: each one, then an image tagged phase-<i> stamped after any phase the node may take;
+        # the image is recognized (detections tagged phase-<i>) only if the phase was taken.
+        verdicts = {}
+        for i, mutant in enumerate(Mutator(DemoPhase(phase=DemoPhase.BEFORE), SEED + 2).mutants(COUNTS["phase"])):
+            if deadline.over:
+                break
+            if not mutant.sendable:
+                tally.unsendable("phase")
+                continue
+            now = time.time_ns()
+            relative_stamp(mutant, "header.stamp", divmod(now, 10 ** 9))
+            tag = f"phase-{i}"
+            verdicts[tag] = (phase_expect(mutant.msg, now), mutant)
+            deliver(phases, mutant.msg)
+            pause(graph, 0.02)  # the idle node takes the phase
+            image = _image(before_rgb, tag, now + int((MAX_PHASE_AHEAD_S + 2.0) * 1e9))
+            deliver(images, image)
+            if verdicts[tag][0] != BAD:  # it may be taken: make sure it is consumed by its own image
+                recognized_by(image, tag, 1.0, resends=1)
+        # a last valid phase and image: everything before it has been handled
+        deliver(phases, DemoPhase(phase=DemoPhase.BEFORE))
+        pause(graph, 0.02)
+        sentinel = _image(before_rgb, "phase-sentinel")
+        deliver(images, sentinel)
+        if not recognized_by(sentinel, "phase-sentinel", 2.0, resends=3):
+            tally.fail("phase", "a valid phase was not taken (its image never recognized)")
+        recognized = {d.header.frame_id for d in detections}
+        for tag, (verdict, mutant) in verdicts.items():
+            tally.record("phase", tag in recognized, verdict, mutant)
+    except Stalled as exc:  # the transport, not a node's answer: stop the bursts, say so
+        tally.fail("transport", "stalled", detail=str(exc))
 
     # ---- a valid before/after still gives the event (test_object_recognizer_node's scene).
     deliver(images, _image(before_rgb))
