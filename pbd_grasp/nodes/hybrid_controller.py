@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import lockstep
+from pbd_grasp import limits, lockstep
 from pbd_grasp.control import ControllerParams, HybridController
 from pbd_grasp.execution import EpisodeLog, controller_setup
 from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
@@ -28,9 +28,21 @@ from pbd_grasp.ros.lockstep_io import FastLane, doubles
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
-from pbd_grasp.vocabulary import ACTUATED_JOINTS, FAILED, HAND_DOF_NAMES, SETTLED, TICK_S, WATCHDOG, set_stamp, stamp_ns
+from pbd_grasp.vocabulary import (
+    ACTUATED_JOINTS,
+    FAILED,
+    HAND_DOF_NAMES,
+    NS_PER_S,
+    PAD_NAMES,
+    SETTLED,
+    TICK_S,
+    WATCHDOG,
+    set_stamp,
+    stamp_ns,
+)
 
 TIMING_WINDOW = 2048  # update-time samples kept for p50/p99
+_PAD_NAMES = list(PAD_NAMES)
 
 
 class HybridControllerNode(CellNode):
@@ -112,7 +124,7 @@ class HybridControllerNode(CellNode):
         if self._log is not None:
             self._log.truncate(self._log_rows)
             self._log.contact_time_s = self.law.contact_time_s
-            path = Path(self.p["episode_log_dir"]) / f"{self.plan_id or 'episode'}.npz"
+            path = Path(self.p["episode_log_dir"]) / f"{limits.file_stem(self.plan_id, 'episode')}.npz"
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 self._log.save(path)
@@ -130,9 +142,12 @@ class HybridControllerNode(CellNode):
         if len(pos) != len(names):
             self.law.reject("/hand/joint_states: position and name differ in length")
             return
+        stamp = msg.header.stamp
+        if stamp.nanosec >= NS_PER_S:  # malformed: it would read as another tick
+            self.law.reject(f"/hand/joint_states: {limits.stamp(stamp)}")
+            return
         idx = self._js_index
-        self._act(self.pairing.joints(stamp_ns(msg.header.stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]],
-                                                                   pos[idx[3]])))
+        self._act(self.pairing.joints(stamp_ns(stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]])))
 
     def _index_joints(self, names) -> bool:
         try:
@@ -148,7 +163,15 @@ class HybridControllerNode(CellNode):
         if len(force) != 3:
             self.law.reject(f"/hand/tactile: expected 3 pad forces, got {len(force)}")
             return
-        self._act(self.pairing.tactile_half(stamp_ns(msg.header.stamp), msg.tick, (force[0], force[1], force[2])))
+        pads = msg.pad_names
+        if pads != _PAD_NAMES and pads:  # named: in PAD_NAMES order; unnamed: by position
+            self.law.reject(f"/hand/tactile: pad_names {list(pads)[:4]} are not {_PAD_NAMES}")
+            return
+        stamp = msg.header.stamp
+        if stamp.nanosec >= NS_PER_S:
+            self.law.reject(f"/hand/tactile: {limits.stamp(stamp)}")
+            return
+        self._act(self.pairing.tactile_half(stamp_ns(stamp), msg.tick, (force[0], force[1], force[2])))
 
     def _act(self, action: str) -> None:
         if action == lockstep.STEP:
