@@ -71,25 +71,26 @@ def _writable(folder: Path) -> str:
     return ""
 
 
+def _refuse(problem: str) -> None:
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+
+
+def _parent(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
 def out_dir(text: str) -> Path:
     """A folder to write into (created if missing)."""
     path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{path} exists and is not a folder")
-    why = _writable(path)
-    if why:
-        raise argparse.ArgumentTypeError(why)
+    _refuse(f"{path} exists and is not a folder" if path.exists() and not path.is_dir() else _writable(path))
     return path
 
 
 def new_dir(text: str) -> Path:
     """A folder that does not exist yet, to be made in a writable place (a bag folder)."""
     path = Path(text)
-    if path.exists():
-        raise argparse.ArgumentTypeError(f"{path} exists: choose a new folder")
-    why = _writable(path.parent if str(path.parent) else Path("."))
-    if why:
-        raise argparse.ArgumentTypeError(why)
+    _refuse(f"{path} exists: choose a new folder" if path.exists() else _writable(_parent(path)))
     return path
 
 
@@ -97,12 +98,10 @@ def out_file(text: str) -> Path:
     """A file to write (its folder is created if missing; it may exist and is then replaced)."""
     path = Path(text)
     if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{path} is a folder, not a file")
+        _refuse(f"{path} is a folder, not a file")
     if path.exists() and not os.access(path, os.W_OK):
-        raise argparse.ArgumentTypeError(f"{path} is not writable")
-    why = _writable(path.parent if str(path.parent) else Path("."))
-    if why:
-        raise argparse.ArgumentTypeError(why)
+        _refuse(f"{path} is not writable")
+    _refuse(_writable(_parent(path)))
     return path
 
 
