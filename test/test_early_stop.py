@@ -1,0 +1,130 @@
+"""The early-stop rules (pbd_grasp.early_stop) on hand-made episodes - scripted controller, sensor and
+object values tick by tick - and on real MuJoCo episodes against the paper's fixed 5-s episode."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+from pbd_grasp.control import ControllerParams
+from pbd_grasp.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, EarlyStop
+from pbd_grasp.execution import run_episode
+from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.sim.simulator import HandSimulator
+from pbd_grasp.vocabulary import CLOSING, FAILED, FORCE_CLOSURE, HOLDING, RAMPING, Approach, ObjectPlacement, TablePose
+
+RULES = EarlyStop()
+LIMIT_RAD = 2.44  # the scripted hand's proximal limit
+DT = 0.01  # the judge is asked every 10 ticks
+
+
+@dataclass
+class Tick:
+    """What the judge reads at one moment: the controller's phase, contact time and forces [N], the
+    hand's joint angles [rad] and speeds [rad/s], pad forces [N], the target's speed [m/s, rad/s]."""
+
+    phase: str = HOLDING
+    contact_time_s: float | None = 0.2
+    force_setpoint_n: float = 5.0
+    grasp_force_n: float = 4.8
+    q_rad: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.2, 1.2, 1.3]))
+    qd_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    tactile_n: np.ndarray = field(default_factory=lambda: np.array([2.0, 2.0, 1.0]))
+    object_speed: tuple[float, float] = (0.0, 0.0)
+
+    def target_speed(self) -> tuple[float, float]:
+        return self.object_speed
+
+    @property
+    def proximal_limit_rad(self) -> float:
+        return LIMIT_RAD
+
+
+def decide(ticks, rules: EarlyStop = RULES) -> tuple[str, float | None]:
+    """Feed the ticks (one every DT seconds, from t = 0) to a fresh judge: (decision, its time [s])."""
+    judge = rules.judge()
+    for k, tick in enumerate(ticks):
+        judge.update(k * DT, tick, tick, tick)
+    return judge.decision, judge.decided_at_s
+
+
+def one_judgement_after(due_s: float, at_s: float | None) -> bool:
+    """The decision came at the first judgement at or after due_s [s] (float rounding aside)."""
+    return at_s is not None and due_s - 1e-9 <= at_s <= due_s + DT + 1e-9
+
+
+def test_a_grasp_at_rest_on_its_set_point_is_settled_after_the_hold_time():
+    decision, at = decide([Tick() for _ in range(50)])
+    assert decision == DECIDED_SETTLED and one_judgement_after(RULES.hold_s, at)
+
+
+def test_at_rest_off_the_set_point_is_decided_but_not_called_settled():
+    decision, _ = decide([Tick(grasp_force_n=3.0) for _ in range(50)])
+    assert decision == DECIDED_AT_REST
+
+
+def test_nothing_is_decided_while_the_force_ramps_or_anything_moves():
+    assert decide([Tick(phase=RAMPING) for _ in range(100)])[0] == ""
+    assert decide([Tick(phase=CLOSING, contact_time_s=None) for _ in range(100)])[0] == ""
+    assert decide([Tick(qd_rad_s=np.array([0.0, 0.02, 0.0, 0.0])) for _ in range(100)])[0] == ""
+    assert decide([Tick(object_speed=(0.002, 0.0)) for _ in range(100)])[0] == ""
+    assert decide([Tick(object_speed=(0.0, 0.02)) for _ in range(100)])[0] == ""
+
+
+def test_a_movement_during_the_hold_restarts_it():
+    still, moving = Tick(), Tick(qd_rad_s=np.array([0.0, 0.05, 0.05, 0.05]))
+    decision, at = decide([still] * 15 + [moving] + [still] * 40)  # 0.15 s at rest, a jerk at 0.15 s
+    assert decision == DECIDED_SETTLED and one_judgement_after(0.16 + RULES.hold_s, at)
+
+
+def test_every_pad_lost_for_the_lost_time_is_hopeless_a_shorter_loss_is_not():
+    lost = Tick(phase=HOLDING, tactile_n=np.zeros(3), qd_rad_s=np.full(4, 0.5))
+    held = Tick(qd_rad_s=np.full(4, 0.5))  # moving: never at rest
+    assert decide([held] * 10 + [lost] * 20 + [held] * 50)[0] == ""  # 0.2 s < lost_s
+    decision, at = decide([held] * 10 + [lost] * 50)
+    assert decision == DECIDED_HOPELESS and one_judgement_after(0.1 + RULES.lost_s, at)
+
+
+def test_fingers_closed_on_nothing_are_hopeless():
+    open_hand = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.array([0.0, 1.0, 1.0, 1.0]))
+    closed = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.full(4, LIMIT_RAD - 0.005))
+    assert decide([open_hand] * 100)[0] == ""
+    decision, at = decide([open_hand] * 30 + [closed])
+    assert decision == DECIDED_HOPELESS and at == pytest.approx(0.3)
+
+
+def test_the_decision_is_kept():
+    judge = RULES.judge()
+    judge.update(0.0, Tick(), Tick(), Tick())
+    judge.update(RULES.hold_s, Tick(), Tick(), Tick())
+    moving = Tick(qd_rad_s=np.full(4, 1.0), tactile_n=np.zeros(3))
+    assert judge.update(1.0, moving, moving, moving) == DECIDED_SETTLED and judge.decided_at_s == RULES.hold_s
+
+
+@pytest.fixture(scope="module")
+def params():
+    return ControllerParams.from_dict(load_node_params("hybrid_controller"))
+
+
+def _episode(approach: Approach, params, early_stop):
+    plan = PlannedGrasp(GraspScheme("wrap", "power", (0.0, 0.0, 0.0, 0.0), duration_s=5.0), "rice_box", approach)
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
+    return run_episode(sim, plan, params=params, early_stop=early_stop)[0]
+
+
+@pytest.mark.parametrize("approach, outcome", [(Approach(math.pi / 2, 0.0, 0.0), FORCE_CLOSURE),
+                                               (Approach(math.pi / 2, 0.5, 0.0), FAILED)],
+                         ids=["side_force_closure", "tilted_failed"])
+def test_a_real_episode_stopped_early_gives_the_outcome_and_quality_of_the_whole_5_s(approach, outcome, params):
+    full = _episode(approach, params, None)
+    assert full.outcome == outcome
+    early = _episode(approach, params, RULES)
+    assert full.sim_time_s == pytest.approx(5.0, abs=0.002)
+    assert early.sim_time_s < 0.8 * full.sim_time_s and "decided early" in early.message
+    assert early.outcome == full.outcome
+    if full.outcome == FORCE_CLOSURE:
+        assert early.epsilon_l1 == pytest.approx(full.epsilon_l1, rel=0.02)
+        assert early.volume_l1 == pytest.approx(full.volume_l1, rel=0.02)
