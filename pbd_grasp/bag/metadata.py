@@ -150,8 +150,12 @@ def write_metadata(bag_dir: Path, meta: BagMetadata) -> None:
     }
     target = Path(bag_dir) / METADATA_FILE
     tmp = target.with_suffix(".yaml.tmp")
-    tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
-    tmp.replace(target)
+    try:
+        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        tmp.replace(target)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def read_metadata(bag_dir: Path) -> BagMetadata:
@@ -161,8 +165,10 @@ def read_metadata(bag_dir: Path) -> BagMetadata:
         MetadataError: missing file, not YAML, or not a rosbag2 description.
     """
     path = Path(bag_dir) / METADATA_FILE
-    if not path.is_file():
+    if not path.exists():
         raise MetadataError(f"{path}: no such file (not a bag folder, or the recording was killed)")
+    if not path.is_file():
+        raise MetadataError(f"{path}: not a regular file")
     try:
         info = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
         topics, counts = [], {}
@@ -188,5 +194,5 @@ def read_metadata(bag_dir: Path) -> BagMetadata:
             info.get("storage_identifier", ""),
             info.get("ros_distro", ""),
         )
-    except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as exc:
         raise MetadataError(f"{path}: not a rosbag2 metadata file ({type(exc).__name__}: {exc})") from None

@@ -13,7 +13,7 @@ from typing import Iterator
 import yaml
 from mcap.records import Channel, Message, Schema
 
-from .mcapfile import BagError, iter_records
+from .mcapfile import BagError, check_regular, iter_records
 from .metadata import (
     METADATA_FILE,
     BagMetadata,
@@ -35,8 +35,14 @@ class BagMessage:
     publish_time_ns: int
 
 
-def _topic_info(channel: Channel, schema: Schema | None) -> TopicInfo:
-    qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]") or []
+def _topic_info(path: Path, offset: int, channel: Channel, schema: Schema | None) -> TopicInfo:
+    try:
+        qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]") or []
+    except yaml.YAMLError as exc:
+        raise BagError(path, offset, f"corrupted channel record of {channel.topic}: its QoS is not YAML ({exc})") \
+            from None
+    if not isinstance(qos, list) or not all(isinstance(q, dict) for q in qos):
+        raise BagError(path, offset, f"corrupted channel record of {channel.topic}: its QoS is not a list of profiles")
     return TopicInfo(channel.topic, schema.name if schema else "", qos,
                      channel.metadata.get("topic_type_hash", ""), channel.message_encoding)
 
@@ -61,7 +67,7 @@ def iter_file_messages(path: Path, topics: dict[str, TopicInfo] | None = None) -
         elif isinstance(record, Channel) and record.id not in channels:
             channels[record.id] = record.topic
             if topics is not None and record.topic not in topics:
-                topics[record.topic] = _topic_info(record, schemas.get(record.schema_id))
+                topics[record.topic] = _topic_info(path, offset, record, schemas.get(record.schema_id))
 
 
 def scan_file(path: Path) -> tuple[dict[str, TopicInfo], dict[str, int], FileInfo]:
@@ -103,7 +109,7 @@ class BagReader:
 
     def __init__(self, path: Path | str):
         self.path = Path(path)
-        if self.path.is_file():
+        if self.path.exists() and not self.path.is_dir():
             topics, counts, info = scan_file(self.path)
             self.files = [self.path]
             self.metadata = BagMetadata(list(topics.values()), counts, [info],
@@ -116,9 +122,11 @@ class BagReader:
                                 f"rebuild it with `pbd-grasp recover {self.path}`")
         self.metadata = read_metadata(self.path)
         self.files = [self.path / f.path for f in self.metadata.files]
-        missing = [str(f) for f in self.files if not f.is_file()]
+        missing = [str(f) for f in self.files if not f.exists()]
         if missing:
             raise MetadataError(f"{self.path}: metadata.yaml lists files that do not exist: {missing}")
+        for f in self.files:
+            check_regular(f)
         unlisted = sorted(set(mcap_files(self.path)) - set(self.files))
         if unlisted:
             raise MetadataError(
@@ -142,14 +150,36 @@ class BagReader:
 
         Raises:
             BagError: a file is truncated or damaged (names file and byte offset).
-            MetadataError: the files hold other counts than ``metadata.yaml`` says.
+            MetadataError: the files hold other counts or another time span than ``metadata.yaml`` says.
         """
         counts: dict[str, int] = {}
+        infos = []
         for path in self.files:
-            for topic, n in scan_file(path)[1].items():
+            _, file_counts, info = scan_file(path)
+            infos.append(info)
+            for topic, n in file_counts.items():
                 counts[topic] = counts.get(topic, 0) + n
         expected = {t: n for t, n in self.metadata.topic_counts.items() if n}
         if counts != expected:
             raise MetadataError(f"{self.path}: messages per topic in the files {counts} differ from "
                                 f"metadata.yaml {expected}; rebuild it with `pbd-grasp recover`")
+        said = (self.metadata.starting_time_ns, self.metadata.duration_ns)
+        if said != span(infos):
+            raise MetadataError(
+                f"{self.path}: metadata.yaml says the bag starts at {said[0]} ns and lasts {said[1] * 1e-9:.9g} s, "
+                f"its files start at {span(infos)[0]} ns and last {span(infos)[1] * 1e-9:.9g} s; rebuild it with "
+                "`pbd-grasp recover`")
         return counts
+
+
+def open_checked(path: Path | str) -> BagReader:
+    """The bag at ``path`` opened and read through once: what the player (and ``pbd-grasp replay``)
+    does before it publishes anything.
+
+    Raises:
+        BagError: a file is not a regular file, or is truncated or damaged (names file and byte offset).
+        MetadataError: no bag there, or ``metadata.yaml`` is missing, broken or disagrees with the files.
+    """
+    reader = BagReader(path)
+    reader.validate()
+    return reader

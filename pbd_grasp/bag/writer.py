@@ -5,10 +5,15 @@ definition (:mod:`.definitions`), one ``cdr`` channel per topic with rosbag2's c
 (``offered_qos_profiles``, ``topic_type_hash``), zstd-compressed chunks, a complete summary and
 chunk CRCs. A chunk is written when it is full or when :meth:`BagWriter.flush` is called (the recorder
 does every ``flush_s``), so after a SIGKILL everything but the chunk being filled can be recovered
-(:func:`pbd_grasp.bag.recover.recover`).
+(:func:`pbd_grasp.bag.recover.recover`). When a write fails (a full disk), the bag is finished with
+what fit: the file is cut after its last intact record and sealed with a summary in place
+(:func:`pbd_grasp.bag.salvage.seal`), ``metadata.yaml`` is written into the room of a reserve file
+kept in the folder while recording (:data:`RESERVE_FILE`), and :class:`RecordingStopped` says so.
 """
 from __future__ import annotations
 
+import errno
+import os
 from pathlib import Path
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
@@ -16,9 +21,21 @@ from mcap.writer import CompressionType, Writer
 
 from .definitions import DefinitionNotFound, full_definition, type_hash
 from .metadata import BagMetadata, FileInfo, TopicInfo, span, write_metadata
+from .reader import scan_file
+from .salvage import seal
 
 LIBRARY = "pbd_grasp.bag"
 COMPRESSION = {"zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
+RESERVE_FILE = ".pbd_grasp_reserve"  # space held while recording, freed to finish the bag on a full disk
+RESERVE_BYTES = 256 * 1024  # the summary and metadata.yaml of a bag of ~100 topics fit in it [bytes]
+
+
+class RecordingStopped(OSError):
+    """Writing failed (a full disk): the bag was finished with what fit, ``messages`` of them."""
+
+    def __init__(self, message: str, messages: int):
+        super().__init__(message)
+        self.messages = messages
 
 
 class _File:
@@ -32,6 +49,7 @@ class _File:
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.info = FileInfo(path.name)
+        self.counts: dict[str, int] = {}
         self.end_ns = 0
 
     def add_topic(self, topic: TopicInfo, definition: str) -> None:
@@ -53,6 +71,7 @@ class _File:
         self.end_ns = max(self.end_ns, log_time_ns)
         info.message_count += 1
         info.duration_ns = self.end_ns - info.starting_time_ns
+        self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def flush(self) -> None:
         self.mcap.flush()
@@ -60,6 +79,13 @@ class _File:
     def close(self) -> None:
         self.mcap.finish()
         self.stream.close()
+
+    def abandon(self) -> None:
+        """Close the file without finishing it (after a failed write; buffered data is dropped)."""
+        try:
+            os.close(self.stream.fileno())
+        except OSError:
+            pass
 
 
 class BagWriter:
@@ -91,20 +117,53 @@ class BagWriter:
             raise ValueError(f"need max_bag_size >= 0 and chunk_size > 0 [bytes], got "
                              f"{max_bag_size}, {chunk_size}")
         self.path.mkdir(parents=True)
+        _reserve(self.path / RESERVE_FILE)
         self.max_bag_size = max_bag_size
         self._chunk_size, self._compression = chunk_size, COMPRESSION[compression]
         self.topics: dict[str, TopicInfo] = {}
         self._definitions: dict[str, str] = {}
         self.counts: dict[str, int] = {}
         self._done: list[FileInfo] = []
-        self._file: _File | None = self._open_file()
+        self._file_counts: list[dict[str, int]] = []  # per finished file: topic -> messages
+        self._file: _File | None = None
+        self._guarded(self._open_file)
 
-    def _open_file(self) -> _File:
+    def _open_file(self) -> None:
         index = len(self._done)
-        f = _File(self.path / f"{self.path.name}_{index}.mcap", self._chunk_size, self._compression)
+        self._file = f = _File(self.path / f"{self.path.name}_{index}.mcap", self._chunk_size, self._compression)
         for topic in self.topics.values():
             f.add_topic(topic, self._definitions[topic.type])
-        return f
+
+    def _guarded(self, action, *args) -> None:
+        """Run ``action``; if it fails to write (OSError), finish the bag with what fit and raise
+        :class:`RecordingStopped`."""
+        try:
+            action(*args)
+        except OSError as exc:
+            raise self._stop(exc) from None
+
+    def _stop(self, exc: OSError) -> RecordingStopped:
+        f, self._file = self._file, None
+        reason = f"{exc.strerror or exc}" + (f" writing {f.path}" if f is not None else "")
+        (self.path / RESERVE_FILE).unlink(missing_ok=True)
+        try:
+            if f is not None:
+                f.abandon()
+                seal(f.path)
+                _, counts, info = scan_file(f.path)
+                self._done.append(info)
+                f.counts = counts
+            self.counts = {topic: 0 for topic in self.topics}
+            for done in self._file_counts + ([f.counts] if f is not None else []):
+                for topic, n in done.items():
+                    self.counts[topic] = self.counts.get(topic, 0) + n
+            self._write_metadata()
+        except (OSError, ValueError) as again:
+            return RecordingStopped(f"{self.path}: recording stopped: {reason}; finishing the bag failed too "
+                                    f"({again}): free some space, then `pbd-grasp recover {self.path}`", 0)
+        total = sum(self.counts.values())
+        return RecordingStopped(f"{self.path}: recording stopped: {reason}; the bag holds the {total} messages "
+                                "that fit (metadata.yaml written)", total)
 
     def add_topic(self, topic: TopicInfo) -> list[str]:
         """Declare a topic before writing to it; its definition is looked up once per type.
@@ -126,8 +185,13 @@ class BagWriter:
             topic.type_description_hash = type_hash(topic.type)
         self.topics[topic.name] = topic
         self.counts[topic.name] = 0
-        self._current().add_topic(topic, self._definitions[topic.type])
+        self._guarded(self._current().add_topic, topic, self._definitions[topic.type])
         return warnings
+
+    @property
+    def closed(self) -> bool:
+        """True once the bag is finished (closed, or stopped by a failed write)."""
+        return self._file is None
 
     def _current(self) -> _File:
         if self._file is None:
@@ -139,12 +203,13 @@ class BagWriter:
 
         Raises:
             KeyError: the topic was not declared with :meth:`add_topic`.
+            RecordingStopped: the write failed (disk full); the bag is finished with what fit.
         """
         if topic not in self.topics:
             raise KeyError(f"topic {topic!r} was not added to bag {self.path}")
         f = self._current()
-        f.write(topic, data, log_time_ns,
-                log_time_ns if publish_time_ns is None else publish_time_ns, self.counts[topic])
+        self._guarded(f.write, topic, data, log_time_ns,
+                      log_time_ns if publish_time_ns is None else publish_time_ns, self.counts[topic])
         self.counts[topic] += 1
         if self.max_bag_size and f.stream.tell() >= self.max_bag_size:
             self.split()
@@ -152,33 +217,63 @@ class BagWriter:
     def flush(self) -> None:
         """Write the chunk in progress now (a SIGKILL then loses nothing written before this call)."""
         if self._file is not None:
-            self._file.flush()
+            self._guarded(self._file.flush)
 
     def split(self) -> None:
         """Finish the current file, update ``metadata.yaml``, continue in a new file."""
+        self._guarded(self._split)
+
+    def _split(self) -> None:
         f = self._current()
         f.close()
+        self._file = None
         self._done.append(f.info)
+        self._file_counts.append(f.counts)
         self._write_metadata()
-        self._file = self._open_file()
+        self._open_file()
 
-    def _write_metadata(self, files: list[FileInfo] | None = None) -> None:
-        files = self._done if files is None else files
-        start, duration = span(files)
+    def _write_metadata(self) -> None:
+        start, duration = span(self._done)
         write_metadata(self.path, BagMetadata(list(self.topics.values()), dict(self.counts),
-                                              files, start, duration))
+                                              self._done, start, duration))
 
     def close(self) -> None:
-        """Finish the last file and write the final ``metadata.yaml``. Idempotent."""
+        """Finish the last file and write the final ``metadata.yaml``. Idempotent.
+
+        Raises:
+            RecordingStopped: finishing failed (disk full); the bag is finished with what fit.
+        """
         if self._file is None:
             return
-        f, self._file = self._file, None
+        self._guarded(self._close)
+
+    def _close(self) -> None:
+        f = self._current()
         f.close()
+        self._file = None
         self._done.append(f.info)
+        self._file_counts.append(f.counts)
         self._write_metadata()
+        (self.path / RESERVE_FILE).unlink(missing_ok=True)
 
     def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _reserve(path: Path) -> None:
+    """Hold :data:`RESERVE_BYTES` of disk space in ``path`` (OSError when the disk has not even that)."""
+    try:
+        with open(path, "xb") as f:
+            try:
+                os.posix_fallocate(f.fileno(), 0, RESERVE_BYTES)
+            except OSError as exc:
+                if exc.errno not in (errno.EOPNOTSUPP, errno.EINVAL):  # else: no fallocate on this file system
+                    raise
+                f.write(bytes(RESERVE_BYTES))
+                f.flush()
+    except OSError as exc:
+        path.unlink(missing_ok=True)
+        raise OSError(exc.errno, f"no room to record in {path.parent} ({exc.strerror})") from None

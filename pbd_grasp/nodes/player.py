@@ -16,7 +16,7 @@ import rclpy
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 
-from pbd_grasp.bag import BagError, BagReader, MetadataError, TopicFilter
+from pbd_grasp.bag import BagError, MetadataError, TopicFilter, open_checked
 from pbd_grasp.nodes.cell_node import CellNode, StopRequest, init_ros
 from pbd_grasp.parameters.player import SCHEMA
 from pbd_grasp.ros.discovery import matching_qos, message_class
@@ -39,8 +39,7 @@ class Player(CellNode):
         if not p["bag"]:
             raise ValueError("no bag given (parameter 'bag')")
         self.params = p
-        self.reader = BagReader(p["bag"])
-        self.reader.validate()
+        self.reader = open_checked(p["bag"])
         wanted = TopicFilter.create(p["topics"], p["include_regex"], p["exclude_regex"])
         self.publishers_by_topic = {}
         for topic in self.reader.metadata.topics:
