@@ -3,6 +3,9 @@
 The player publishes the teacher's side of the bag (glove, tracker, camera, /demo/phase) into fresh
 object_recognizer, grasp_classifier and grasp_mapper processes; what they recognize (object, move,
 grasp, Barrett plan) is compared with what the live run recorded in the same bag (/demo/event).
+The bag is validated up front with the player's own check (:func:`pbd_grasp.bag.open_checked`), so a
+damaged bag is refused at once, naming file and byte offset, before any node starts; every wait is
+bounded (the bag's validated duration / rate + :data:`MARGIN_S`, at most ``limits.MAX_WAIT_S``).
 """
 from __future__ import annotations
 
@@ -13,7 +16,8 @@ from pathlib import Path
 
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
 
-from pbd_grasp.bag import read_metadata
+from pbd_grasp import limits
+from pbd_grasp.bag import open_checked
 from pbd_grasp.demo_outputs import open_bag
 from pbd_grasp.graph.client import GraphClient
 from pbd_grasp.graph.processes import Launcher, ProcessWatch
@@ -24,6 +28,9 @@ REPLAYED_TOPICS = ("/glove/joint_states", "/glove/tracker/wrist", "/camera/image
 RECOGNITION_NODES = ("object_recognizer", "grasp_classifier", "grasp_mapper")
 POSE_TOLERANCE_M = 0.005
 ANGLE_TOLERANCE_RAD = math.radians(2.0)
+START_S = 60.0  # the recognition nodes up [s]
+MARGIN_S = 60.0  # beyond the bag's duration / rate: subscribers matched, the last recognition [s]
+AFTER_PLAYER_S = 15.0  # once the player has finished, the recognitions come within this [s]
 
 
 @dataclass
@@ -59,12 +66,22 @@ def _recognition(event) -> Recognition:
 
 
 def recorded_recognition(bag: Path) -> Recognition:
-    """The last /demo/event of the live run recorded in `bag` (read with rosbags)."""
-    with open_bag(bag) as reader:
-        connections = [c for c in reader.connections if c.topic == "/demo/event"]
-        if not connections:
-            raise ValueError(f"{bag}: no /demo/event recorded, so there is nothing to compare a replay with")
-        events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+    """The last /demo/event of the live run recorded in `bag` (read with rosbags).
+
+    Raises:
+        ValueError: no /demo/event in the bag, or rosbags cannot read it.
+    """
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.serde import SerdeError
+
+    try:
+        with open_bag(bag) as reader:
+            connections = [c for c in reader.connections if c.topic == "/demo/event"]
+            events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+    except (AnyReaderError, SerdeError) as exc:
+        raise ValueError(f"{bag}: rosbags cannot read it: {exc}") from None
+    if not events:
+        raise ValueError(f"{bag}: no /demo/event recorded, so there is nothing to compare a replay with")
     return _recognition(events[-1])
 
 
@@ -84,11 +101,17 @@ class ReplayReport:
 
 def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None = None,
            progress=print) -> ReplayReport:
-    """Play `bag` into fresh recognition nodes and compare what they recognize with the live run."""
+    """Play `bag` into fresh recognition nodes and compare what they recognize with the live run.
+
+    Raises:
+        BagError, MetadataError: the bag is damaged (before any node is started).
+        ValueError: nothing to compare with; NodeDied: a node (the player too) failed.
+    """
     bag = Path(bag)
+    checked = open_checked(bag)
     report = ReplayReport(str(bag), recorded_recognition(bag))
-    meta = read_metadata(bag)
-    deadline_s = timeout_s or meta.duration_ns * 1e-9 / rate + 60.0
+    limits.bounded("rate", rate, 1e-3, 1e3)
+    deadline_s = min(timeout_s or checked.metadata.duration_ns * 1e-9 / rate + MARGIN_S, limits.MAX_WAIT_S)
     started = time.monotonic()
     with Launcher(Path(out_dir) / "logs") as launcher:
         with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:
@@ -96,12 +119,19 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
             plans = client.collect(GraspPlan, "/grasp/plan", LATCHED)
             for name in RECOGNITION_NODES:
                 launcher.start(name)
-            client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], 60.0)
+            client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], START_S)
             progress(f"replay: recognition nodes up; playing {bag} at {rate}x")
-            launcher.start("player", {"bag": str(bag.resolve()), "rate": rate, "topics": list(REPLAYED_TOPICS),
-                                      "wait_for_subscribers_s": 10.0})
+            player = launcher.start("player", {"bag": str(bag.resolve()), "rate": rate,
+                                               "topics": list(REPLAYED_TOPICS), "wait_for_subscribers_s": 10.0})
+            finished: list[float] = []
+
+            def done() -> bool:
+                if player.popen.poll() is not None and not finished:
+                    finished.append(time.monotonic())
+                return bool(events and plans) or bool(finished) and time.monotonic() - finished[0] > AFTER_PLAYER_S
+
             try:
-                client.spin_until(lambda: events and plans, deadline_s, "replay")
+                client.spin_until(done, deadline_s, "replay")
             except TimeoutError:
                 pass
     report.wall_time_s = round(time.monotonic() - started, 2)
