@@ -10,6 +10,7 @@ from __future__ import annotations
 import glob
 import os
 import random
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -81,3 +82,18 @@ def launch_node(launcher, graph):
         return process
 
     return start
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A real 2 MiB file system (tmpfs, mounted for the test: needs root) that fills up quickly."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True,
+                             text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.strip()}")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)

@@ -2,9 +2,12 @@
 (rosbags, the mcap reader with mcap_ros2 decoding), damaged on purpose, and recovered."""
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
@@ -17,14 +20,17 @@ from pbd_grasp.bag import (
     BagReader,
     BagWriter,
     MetadataError,
+    RecordingStopped,
     TopicFilter,
     TopicInfo,
+    open_checked,
+    qos_profile,
     recover,
 )
 from pbd_grasp.bag.definitions import DefinitionNotFound, full_definition, type_hash
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bag_samples import N_JOINT, T0, chunk_offsets, write_sample  # noqa: E402
+from bag_samples import N_JOINT, T0, chunk_offsets, payload_store, write_sample  # noqa: E402
 
 
 def test_round_trip_read_by_rosbags_with_split_and_custom_types(tmp_path):
@@ -188,3 +194,133 @@ def test_bad_regex_and_existing_output_are_refused(tmp_path):
     (tmp_path / "b").mkdir()
     with pytest.raises(FileExistsError, match="already exists"):
         BagWriter(tmp_path / "b")
+
+
+def chunk_messages(path) -> list[tuple[int, int]]:
+    """(chunk offset, messages in it) of every chunk of an intact file, as the mcap library reads it."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    with open(path, "rb") as f:
+        reader = StreamReader(f, skip_magic=False, emit_chunks=True)
+        chunks = [r for r in reader.records if isinstance(r, Chunk)]
+    offsets = chunk_offsets(path)
+    return [(offset, sum(1 for r in breakup_chunk(c) if type(r).__name__ == "Message"))
+            for offset, c in zip(offsets, chunks)]
+
+
+def joint_positions(bag) -> list[int]:
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/hand/joint_states"]
+        return [int(reader.deserialize(raw, c.msgtype).position[0]) for c, _, raw in reader.messages(connections=conns)]
+
+
+@pytest.mark.parametrize("which", ["middle", "first"])
+def test_recover_skips_a_damaged_chunk_keeps_every_other_and_reports_its_byte_range(tmp_path, which):
+    write_sample(tmp_path / "b", chunk_size=100_000)
+    path = tmp_path / "b" / "b_0.mcap"
+    chunks = chunk_messages(path)
+    total = sum(n for _, n in chunks)
+    k = len(chunks) // 2 if which == "middle" else 0  # the first chunk holds every schema and channel
+    offset = chunks[k][0]
+    data = bytearray(path.read_bytes())
+    data[offset + 300] ^= 0x01  # one bit of the compressed payload
+    path.write_bytes(bytes(data))
+
+    report = recover(tmp_path / "b")
+
+    assert report.message_count == total - chunks[k][1], "every message of every intact chunk is kept"
+    assert f"bytes {offset}-{chunks[k + 1][0]}" in " ".join(report.skipped["b_0.mcap"])
+    positions = joint_positions(tmp_path / "b")
+    assert positions == sorted(positions) and len(positions) == report.topic_counts["/hand/joint_states"]
+    assert BagReader(tmp_path / "b").validate() == report.topic_counts
+
+
+def test_a_chunk_hidden_by_a_damaged_opcode_is_not_dropped_silently(tmp_path):
+    write_sample(tmp_path / "b", chunk_size=100_000)
+    path = tmp_path / "b" / "b_0.mcap"
+    offset = chunk_offsets(path)[4]
+    data = bytearray(path.read_bytes())
+    data[offset] |= 0x80  # the chunk opcode becomes a private record that readers skip
+    path.write_bytes(bytes(data))
+    with pytest.raises(BagError, match="corrupted") as err:
+        BagReader(tmp_path / "b").validate()
+    assert "b_0.mcap" in str(err.value)
+    report = recover(tmp_path / "b")
+    assert f"bytes {offset}-" in " ".join(report.skipped["b_0.mcap"]), "the skipped record is reported"
+
+
+def run_cli(*args: str) -> tuple[int, str]:
+    import io
+
+    import pbd_grasp.cli
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        code = pbd_grasp.cli.main(list(args))
+    return code, out.getvalue()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "directory"])
+def test_recover_refuses_a_bag_file_that_is_not_a_regular_file(tmp_path, kind):
+    write_sample(tmp_path / "b", n_joint=100)
+    path = tmp_path / "b" / "b_0.mcap"
+    path.unlink()
+    os.mkfifo(path) if kind == "fifo" else path.mkdir()
+    code, output = run_cli("recover", str(tmp_path / "b"))  # a FIFO opened for reading would block here
+    assert code == 1 and f"b_0.mcap: a {'FIFO' if kind == 'fifo' else 'directory'}" in output, output
+    with pytest.raises(BagError, match="not an MCAP file"):
+        BagReader(tmp_path / "b")
+
+
+@pytest.mark.parametrize("duration_ns", [-5_000_000_000, 31 * 365 * 86400 * 10**9])
+def test_metadata_with_a_wrong_duration_is_refused(tmp_path, duration_ns):
+    write_sample(tmp_path / "b", n_joint=100)
+    meta = tmp_path / "b" / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["duration"]["nanoseconds"] = duration_ns
+    meta.write_text(yaml.safe_dump(doc))
+    with pytest.raises(MetadataError, match="metadata.yaml says the bag .* lasts"):
+        open_checked(tmp_path / "b")
+
+
+def random_joint_states(store, rng, i: int) -> bytes:
+    """A JointState of 1000 random positions (8 kB that zstd cannot shrink), position[0] = i."""
+    t = store.types
+    header = t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](0, 0), frame_id="")
+    positions = rng.random(1000)
+    positions[0] = i
+    return store.serialize_cdr(t["sensor_msgs/msg/JointState"](header, [], positions, np.zeros(0), np.zeros(0)),
+                               "sensor_msgs/msg/JointState")
+
+
+def test_a_full_disk_ends_the_bag_with_what_fit_and_metadata(small_disk):
+    store, rng = payload_store(), np.random.default_rng(1)
+    bag = small_disk / "full"
+    writer = BagWriter(bag, chunk_size=200_000)
+    writer.add_topic(TopicInfo("/hand/joint_states", "sensor_msgs/msg/JointState", [qos_profile()]))
+    with pytest.raises(RecordingStopped, match="No space left on device") as stopped:
+        for i in range(10_000):  # 80 MB: far more than the disk holds
+            writer.write("/hand/joint_states", random_joint_states(store, rng, i), T0 + i * 1_000_000)
+    assert "metadata.yaml written" in str(stopped.value)
+    kept = stopped.value.messages
+    assert 100 < kept < i
+    assert open_checked(bag).validate() == {"/hand/joint_states": kept}
+    assert joint_positions(bag) == list(range(kept)), "the bag holds the first messages, in order"
+    writer.close()  # already finished: nothing more to do
+
+
+def test_recover_on_a_full_disk_refuses_before_writing(small_disk):
+    write_sample(small_disk / "b", n_joint=1000, chunk_size=20_000)
+    path = small_disk / "b" / "b_0.mcap"
+    with open(path, "r+b") as f:
+        f.truncate(path.stat().st_size // 2)
+    with open(small_disk / "filler", "wb") as f:  # fill the disk
+        with contextlib.suppress(OSError):
+            while True:
+                f.write(bytes(1 << 16))
+                f.flush()
+    before = sorted(p.name for p in (small_disk / "b").iterdir())
+    code, output = run_cli("recover", str(small_disk / "b"))
+    assert code == 1 and "bytes free" in output and "nothing was changed" in output, output
+    assert sorted(p.name for p in (small_disk / "b").iterdir()) == before, "no file written or moved"

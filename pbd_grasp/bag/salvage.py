@@ -18,7 +18,18 @@ from typing import Iterator
 
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, McapRecord, Message, Schema, Statistics
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    McapRecord,
+    Message,
+    MessageIndex,
+    Schema,
+    Statistics,
+)
 
 from .mcapfile import MAGIC, BagError, check_regular, read_record, summary_crc_ok
 
@@ -63,6 +74,9 @@ class Salvage:
                     continue
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     return
+                if record is None:  # readers skip private records; a writer of bags writes none
+                    self.damaged.append(Damage(offset, offset + length + 9, f"skipped a record of private opcode "
+                                               f"0x{opcode:02x} (a damaged opcode?)"))
                 for _, item in inner or ([(0, record)] if record is not None else []):
                     if isinstance(item, Channel):
                         channels.add(item.id)
@@ -125,8 +139,9 @@ def _summary_definitions(f, path: Path, size: int) -> dict[int, tuple[Schema | N
 
 
 def seal(path: Path | str) -> int:
-    """Cut ``path`` after its last intact record and append DataEnd, a summary (schemas, channels,
-    statistics, chunk indexes) and the footer, in place; returns the messages it holds [-].
+    """Cut ``path`` after its last intact chunk and append that chunk's message indexes, DataEnd, a
+    summary (schemas, channels, statistics, chunk indexes) and the footer, in place; returns the
+    messages it holds [-].
 
     For a file whose writer stopped midway (disk full): it needs only the space of the summary.
     """
@@ -137,19 +152,22 @@ def seal(path: Path | str) -> int:
     indexes: list[ChunkIndex] = []
     stats = Statistics(attachment_count=0, channel_count=0, channel_message_counts={}, chunk_count=0,
                        message_count=0, message_end_time=0, message_start_time=0, metadata_count=0, schema_count=0)
-    end = len(MAGIC)
+    offset, end, last = len(MAGIC), len(MAGIC), []
     with open(path, "rb") as f:
         try:
             while True:
-                opcode, length, record, inner, _ = read_record(f, path, end, size)
+                opcode, length, record, inner, _ = read_record(f, path, offset, size)
                 if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                     break
                 if isinstance(record, Chunk):
                     indexes.append(ChunkIndex(
-                        chunk_length=length + 9, chunk_start_offset=end, compression=record.compression,
+                        chunk_length=length + 9, chunk_start_offset=offset, compression=record.compression,
                         compressed_size=len(record.data), message_end_time=record.message_end_time,
                         message_index_length=0, message_index_offsets={},
                         message_start_time=record.message_start_time, uncompressed_size=record.uncompressed_size))
+                    last, end = inner, offset + length + 9
+                elif isinstance(record, MessageIndex) and indexes:
+                    indexes[-1].message_index_offsets[record.channel_id] = offset
                 for _, item in inner or [(0, record)]:
                     if isinstance(item, Schema):
                         schemas.setdefault(item.id, item)
@@ -157,19 +175,32 @@ def seal(path: Path | str) -> int:
                         channels.setdefault(item.id, item)
                     elif isinstance(item, Message):
                         _count(stats, item)
-                end += length + 9
+                offset += length + 9
+                if not isinstance(record, Chunk | MessageIndex):
+                    end = offset
         except BagError:
             pass
     stats.schema_count, stats.channel_count, stats.chunk_count = len(schemas), len(channels), len(indexes)
+    out = RecordBuilder()
+    if indexes:  # the last chunk's message indexes, written anew (they may be cut)
+        indexes[-1].message_index_offsets = {}
+        for channel_id, entries in sorted(_message_index(last).items()):
+            indexes[-1].message_index_offsets[channel_id] = end + out.count
+            MessageIndex(channel_id, entries).write(out)
+    for index in indexes:
+        offsets = sorted(index.message_index_offsets.values())
+        if offsets:  # from the first index record to the DataEnd or the next chunk
+            following = [i.chunk_start_offset for i in indexes if i.chunk_start_offset > index.chunk_start_offset]
+            index.message_index_length = (following[0] if following else end + out.count) - offsets[0]
+    DataEnd(0).write(out)
+    summary_start = end + out.count
     summary = RecordBuilder()
     for record in (*schemas.values(), *channels.values(), stats, *indexes):
         record.write(summary)
     data = summary.end()
-    summary_start = end + 9 + 4  # after DataEnd (opcode, length, crc)
     crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, 0), zlib.crc32(data))
+    head = out.end()
     tail = RecordBuilder()
-    DataEnd(0).write(tail)
-    head = tail.end()
     Footer(summary_start, 0, crc).write(tail)
     with open(path, "r+b") as f:
         f.truncate(end)
@@ -178,6 +209,15 @@ def seal(path: Path | str) -> int:
         f.flush()
         os.fsync(f.fileno())
     return stats.message_count
+
+
+def _message_index(records) -> dict[int, list[tuple[int, int]]]:
+    """Channel id -> [(log time [ns], offset in the chunk)] of a chunk's (offset, record) list."""
+    entries: dict[int, list[tuple[int, int]]] = {}
+    for position, record in records:
+        if isinstance(record, Message):
+            entries.setdefault(record.channel_id, []).append((record.log_time, position))
+    return entries
 
 
 def _count(stats: Statistics, message: Message) -> None:
