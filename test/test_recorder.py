@@ -15,6 +15,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from pbd_grasp.bag import BagReader, MetadataError, recover
+from pbd_grasp.nodes.cell_node import parse_published
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -98,3 +99,29 @@ def test_record_verb_takes_ros2_bag_options_and_stops_on_ctrl_c(tmp_path):
     assert set(got) == {"/hand/joint_states"}, "-e selects by whole-name regex, -x wins"
     assert len(got["/hand/joint_states"]) == sent["/hand/joint_states"]
     assert f"/hand/joint_states: {sent['/hand/joint_states']}" in output
+
+
+def test_a_recorder_started_before_a_grasp_records_the_whole_episode(tmp_path, launcher, ros_env):
+    """`pbd-grasp grasp` starts new node processes and, at once, the episode; a recorder that polls the
+    graph (here every second) must still get every message of the episode, from its first tick."""
+    bag = tmp_path / "bag"
+    recorder = launcher.start("recorder", {"output": str(bag), "exclude_regex": "/rosout|/parameter_events",
+                                           "polling_interval_s": 1.0})
+    grasp = subprocess.Popen(["pbd-grasp", "grasp", "--domain-id", str(ros_env["domain_id"]), "--json"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        stdout, stderr = grasp.communicate(timeout=300)
+    finally:
+        if grasp.poll() is None:  # SIGTERM: the verb stops the node processes it started
+            grasp.terminate()
+            grasp.communicate(timeout=30)
+    assert grasp.returncode == 0, stdout + stderr
+    logs = Path(json.loads(stdout)["logs"])
+    os.killpg(recorder.popen.pid, signal.SIGTERM)
+    assert recorder.popen.wait(15) == 0, recorder.tail()
+    published = {}
+    for node in ("hand_sim", "hybrid_controller"):
+        published |= parse_published((logs / f"{node}.log").read_text())
+    in_bag = {t: len(m) for t, m in read_back(bag).items()}
+    for topic in ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/grasp/result"):
+        assert in_bag.get(topic, 0) == published[topic], f"{topic}: {in_bag.get(topic, 0)} of {published[topic]}"

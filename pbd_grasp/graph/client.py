@@ -10,7 +10,8 @@ rclpy use), and gives the commands that start node processes (`pbd-grasp demo`, 
 - `call(service, request, timeout_s)`: a service call with a named timeout per call, re-sent every
   retry_s while unanswered (every request the cell's clients make is safe to repeat);
 - `collect(msg_type, topic, qos)`: a subscription that appends every message to a list;
-- `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a timeout.
+- `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a timeout;
+- `wait_for_recorders`: before an episode, until every recorder on the graph records its topics.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from pbd_grasp.graph.processes import ProcessWatch
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
+RECORDER_NODES = ("recorder", "rosbag2_recorder")  # node names of recorders (this project's, ros2 bag's)
 
 
 class GraphTimeout(TimeoutError):
@@ -144,6 +146,27 @@ class GraphClient:
                     and not any(i.node_name == subscriber for i in node.get_subscriptions_info_by_topic(topic))}
 
         self._discover(missing, f"subscriptions of '{subscriber}' to", timeout_s)
+
+    def wait_for_recorders(self, topics: Iterable[str], timeout_s: float) -> dict[str, set[str]]:
+        """Until every recorder node on the graph subscribes to each of `topics`, for at most timeout_s
+        [s] (a recorder polls the graph for new topics, then subscribes: an episode that starts before
+        would be missing its first messages from the bag). Returns {recorder: topics it did not take
+        in time} for every recorder (what its topic filter leaves out, or it is too slow).
+        """
+        wanted = set(topics)
+        node = self.node
+
+        def missing() -> dict[str, set[str]]:
+            names = {n for n in node.get_node_names() if n in RECORDER_NODES}
+            return {name: {t for t in wanted if not any(i.node_name == name
+                                                       for i in node.get_subscriptions_info_by_topic(t))}
+                    for name in names}
+
+        try:
+            self.spin_until(lambda: not any(missing().values()), timeout_s, "recorders")
+        except GraphTimeout:
+            pass
+        return missing()
 
     def wait_for_subscribers(self, topic_counts: dict[str, int], timeout_s: float) -> None:
         """Until each topic has at least the given number of subscribers."""

@@ -2,7 +2,9 @@
 
 `execute(plan)` starts both executables in a ROS domain of their own, asks hand_sim to execute the
 GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
-duration) and returns a summary of the GraspResult and the controller's last status.
+duration) and returns a summary of the GraspResult and the controller's last status. A recorder
+started before (same domain: `--domain-id`) records the whole episode: the episode starts once every
+recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
 """
 from __future__ import annotations
 
@@ -21,6 +23,10 @@ from pbd_grasp.vocabulary import stamp_s
 
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
+RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
+MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
+                  "/grasp/result", "/controller/status")
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
@@ -47,6 +53,12 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
         client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
         client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
         client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+        recorders = client.wait_for_recorders(EPISODE_TOPICS, RECORDER_S)
+        for recorder, left in recorders.items():
+            if left:
+                progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
+        if recorders:  # the publishers match a new subscription a moment after the graph shows it
+            client.spin_for(MATCH_SETTLE_S)
         answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
         if not answer.accepted:
             raise ValueError(f"hand_sim refused the grasp: {answer.message}")
