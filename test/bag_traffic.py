@@ -4,7 +4,9 @@ Topics: /hand/joint_states (JointState, `--rate-hz`, the cell's LOCKSTEP QoS, po
 /camera/image_raw (640x480 rgb8 Image at 30 Hz, the cell's CAMERA QoS, data[0] = index % 256),
 /grasp/plan (pbd_grasp_msgs/GraspPlan, transient-local depth 1, one per second, plan_id = index),
 /test/best_effort (std_msgs/Float64, best-effort, 100 Hz), /test/excluded (std_msgs/Float64, 10 Hz);
-`--topics` publishes only some of them.
+`--topics` publishes only some of them, and only when named: /test/noise (std_msgs/UInt8MultiArray of
+100 kB of random bytes that no compression shrinks, 30 Hz: fills a disk).
+On stdout `START <epoch s>` when publishing begins.
 It waits until every topic (but /test/excluded) has `--subscribers` subscriptions, publishes for `--duration-s`
 (paced to the wall clock by catching up), waits until reliable data is acknowledged, then prints
 one JSON object {topic: messages published} and exits.
@@ -19,7 +21,7 @@ from pbd_grasp_msgs.msg import GraspPlan
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, UInt8MultiArray
 
 from pbd_grasp.ros.qos import CAMERA, LOCKSTEP
 
@@ -45,8 +47,9 @@ def main():
         "/test/best_effort": (node.create_publisher(Float64, "/test/best_effort", QoSProfile(
             depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)), 0.01, lambda i: Float64(data=float(i))),
         "/test/excluded": (node.create_publisher(Float64, "/test/excluded", 10), 0.1, lambda i: Float64(data=float(i))),
+        "/test/noise": (node.create_publisher(UInt8MultiArray, "/test/noise", 10), 1.0 / 30, noise),
     }
-    topics = {t: v for t, v in topics.items() if not args.topics or t in args.topics}
+    topics = {t: v for t, v in topics.items() if (t in args.topics if args.topics else t != "/test/noise")}
     deadline = time.monotonic() + 30
     while any(pub.get_subscription_count() < args.subscribers
               for topic, (pub, _, _) in topics.items() if topic != "/test/excluded"):
@@ -55,6 +58,7 @@ def main():
         time.sleep(0.02)
     time.sleep(0.5)  # the subscriber matches the publisher a moment after the publisher saw it
     sent = {topic: 0 for topic in topics}
+    print(f"START {time.time()}", flush=True)
     start = time.monotonic()
     while (now := time.monotonic() - start) < args.duration_s:
         for topic, (pub, period, make) in topics.items():
@@ -82,6 +86,13 @@ def image(i):
     data = _PIXELS.copy()
     data[0] = i % 256
     return Image(height=480, width=640, encoding="rgb8", step=640 * 3, data=data.tobytes())
+
+
+_RANDOM = np.random.default_rng(0)
+
+
+def noise(i):
+    return UInt8MultiArray(data=_RANDOM.integers(0, 256, 100_000, dtype=np.uint8).tobytes())
 
 
 def plan(i):

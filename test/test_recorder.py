@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from pbd_grasp.bag import BagReader, MetadataError, recover
+from pbd_grasp.bag import BagReader, MetadataError, open_checked, recover
 from pbd_grasp.nodes.cell_node import parse_published
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -125,3 +125,69 @@ def test_a_recorder_started_before_a_grasp_records_the_whole_episode(tmp_path, l
     in_bag = {t: len(m) for t, m in read_back(bag).items()}
     for topic in ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/grasp/result"):
         assert in_bag.get(topic, 0) == published[topic], f"{topic}: {in_bag.get(topic, 0)} of {published[topic]}"
+
+
+def start_traffic(duration_s: float, *topics: str) -> tuple[subprocess.Popen, float]:
+    """test/bag_traffic.py started; returns it and the wall time [s since epoch] it began publishing."""
+    traffic = subprocess.Popen([sys.executable, TRAFFIC, "--duration-s", str(duration_s), "--topics", *topics],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = traffic.stdout.readline()
+    assert line.startswith("START "), line + traffic.stderr.read()
+    return traffic, float(line.split()[1])
+
+
+def test_sigkill_loses_at_most_the_last_second_whatever_the_chunk_size(tmp_path, launcher):
+    bag = tmp_path / "bag"
+    recorder = launcher.start("recorder", {"output": str(bag), "include_regex": "/hand/.*",
+                                           "chunk_size": 64 << 20})  # a chunk would hold a minute of it
+    traffic, started = start_traffic(6.0, "/hand/joint_states")
+    time.sleep(max(0.0, started + 3.0 - time.time()))
+    os.killpg(recorder.popen.pid, signal.SIGKILL)  # 3 s into the stream: ~3000 messages sent
+    killed_after_s = time.time() - started
+    recorder.popen.wait(5)
+    traffic.kill()
+    traffic.communicate()
+
+    report = recover(bag)
+
+    positions = [int(m.position[0]) for m in read_back(bag)["/hand/joint_states"]]
+    assert positions == list(range(len(positions))), "the recovered messages are the recording's prefix"
+    assert len(positions) >= (killed_after_s - 1.0) * 1000, f"{len(positions)} messages after {killed_after_s:.2f} s"
+    assert report.topic_counts["/hand/joint_states"] == len(positions)
+
+
+def test_log_times_never_decrease_in_the_file_with_bursts_on_several_topics(tmp_path, launcher):
+    from mcap.reader import make_reader
+
+    bag = tmp_path / "bag"
+    recorder = launcher.start("recorder", {"output": str(bag), "include_regex": "/(hand|camera|test)/.*"})
+    sent = run_traffic(2.0, "/hand/joint_states", "/camera/image_raw", "/test/best_effort")
+    os.killpg(recorder.popen.pid, signal.SIGTERM)
+    assert recorder.popen.wait(15) == 0, recorder.tail()
+    with open(bag / "bag_0.mcap", "rb") as f:  # in file order, as `mcap doctor` checks
+        messages = [(m.log_time, m.publish_time, c.topic)
+                    for _, c, m in make_reader(f).iter_messages(log_time_order=False)]
+    log_times = [t for t, _, _ in messages]
+    behind = sum(b < a for a, b in zip(log_times, log_times[1:]))
+    assert behind == 0, f"{behind} messages written with a log time before the one written before them"
+    counts = {t: sum(1 for _, _, topic in messages if topic == t) for t in sent}
+    assert counts["/hand/joint_states"] == sent["/hand/joint_states"] and len(set(counts.values())) == 3
+    assert all(p <= t for t, p, _ in messages), "publish time (the source stamp) precedes the receive time"
+    assert "came later than newer ones" not in recorder.tail(5)
+
+
+def test_a_full_disk_stops_the_recorder_with_an_error_and_a_readable_bag(small_disk, launcher):
+    bag = small_disk / "bag"
+    recorder = launcher.start("recorder", {"output": str(bag), "include_regex": "/test/noise",
+                                           "chunk_size": 200_000})
+    traffic, _ = start_traffic(5.0, "/test/noise")  # 3 MB/s of random bytes onto a 2 MiB disk
+    code = recorder.popen.wait(30)
+    traffic.kill()
+    traffic.communicate()
+    log = recorder.tail(5)
+    assert code == 1, log
+    assert "No space left on device" in log and "metadata.yaml written" in log, log
+    kept = int(log.split("the bag holds the ")[1].split()[0])
+    assert kept > 0 and open_checked(bag).validate() == {"/test/noise": kept}
+    assert len(read_back(bag)["/test/noise"]) == kept, "rosbags reads what fit"
+    assert "Traceback" not in (small_disk.parent / "node_logs" / "recorder.log").read_text()
