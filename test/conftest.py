@@ -3,7 +3,8 @@
 Every test session gets its own random ROS_DOMAIN_ID, localhost-only discovery and a ROS_LOG_DIR
 under the session's temp dir, so runs never cross-talk. `launch_node` starts real node executables
 as OS processes and always stops them, also when the test fails; `graph` is the test's GraphClient
-(pbd_grasp.graph.client) watching those processes, `rclpy_node` its node.
+(pbd_grasp.graph.client) watching those processes, `rclpy_node` its node. `small_disk` is a real
+2 MiB file system (tmpfs) for full-disk tests.
 """
 from __future__ import annotations
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -138,3 +140,16 @@ def test_replaying_a_sample_bag_recognizes_the_recorded_object_and_grasp(tmp_pat
     assert report["replayed"]["object_name"] == report["live"]["object_name"] == "zip_disc_box"
     assert report["replayed"]["grasp_type"] == report["live"]["grasp_type"] == "thumb_index_finger"
     assert report["barrett_grasp"] == "two_finger_thumb"
+
+
+def test_replay_refuses_a_damaged_bag_at_once_naming_file_and_offset_before_starting_nodes(tmp_path, ros_env):
+    bag = tmp_path / "damaged"
+    shutil.copytree(SAMPLE_BAGS / "tripod", bag)
+    data = bytearray((bag / "bag_0.mcap").read_bytes())
+    data[len(data) // 2] ^= 0x10
+    (bag / "bag_0.mcap").write_bytes(bytes(data))
+    start = time.monotonic()
+    done = pbd_grasp("replay", str(bag), "--out", str(tmp_path / "out"))
+    assert done.returncode == 2 and time.monotonic() - start < 20, done.stderr
+    assert re.search(r"bag_0\.mcap: .* \(at byte \d+\)", done.stderr) and "Traceback" not in done.stderr, done.stderr
+    assert not list((tmp_path / "out").glob("logs/*.log")), "no node was started"
