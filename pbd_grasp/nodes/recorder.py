@@ -109,7 +109,8 @@ class Recorder(Node):
         self._write_until(horizon)
 
     def _hold(self, topic: str, data: bytes, info: dict) -> int:
-        received = info.get("received_timestamp") or time.time_ns()
+        now = time.time_ns()
+        received = min(info.get("received_timestamp") or now, now)  # never in the future: it would wait
         heapq.heappush(self._pending, (received, next(self._order), topic, data,
                                        info.get("source_timestamp") or received))
         self.received += 1
