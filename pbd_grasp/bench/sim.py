@@ -2,7 +2,7 @@
 arrays in and out) called every step, and kinematic closes/s (place_hand + kinematic_close +
 quality), on one core.
 
-Goal (issue 3): >= 30k steps/s. The scene is the bottle wrapped from the side (the fingers press on
+Goal: >= 30k steps/s. The scene is the bottle wrapped from the side (the fingers press on
 it under the 5 N force set-point) and the orange precision-disc grasp from above, all five objects on
 the table. Each dynamic case runs `--repeats` fresh grasps of `--steps` steps and reports the median
 rate; `mj_step_only_steps_per_s` is the physics alone in the same grasps (MuJoCo's own step timer:
@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pbd_grasp import argtypes as _args
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose
@@ -35,9 +36,11 @@ CASES = {  # target: (approach, preshape [rad])
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--steps", type=int, default=5000, help="steps per dynamic case (one 5-s grasp)")
-    parser.add_argument("--repeats", type=int, default=3, help="fresh grasps per dynamic case (median)")
-    parser.add_argument("--closes", type=int, default=100, help="kinematic closes per case")
+    parser.add_argument("--steps", type=_args.count(1, 10_000_000), default=5000,
+                        help="steps per dynamic case (one 5-s grasp)")
+    parser.add_argument("--repeats", type=_args.count(1, 1000), default=3,
+                        help="fresh grasps per dynamic case (median)")
+    parser.add_argument("--closes", type=_args.count(1, 100_000), default=100, help="kinematic closes per case")
     parser.add_argument("--variant", default="primitive", choices=("primitive", "detailed"))
 
 

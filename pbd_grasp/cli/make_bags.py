@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import shutil
 import sys
-from pathlib import Path
+
+from pbd_grasp import argtypes as _args
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {
@@ -19,9 +20,12 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("make-bags", help="record the sample demonstration bags (bags/)",
                                    description="Run the teacher's part of the demo once per human grasp "
                                                "type and keep each recording as bags/<grasp_type>/.")
-    parser.add_argument("--out", type=Path, default=None, help="folder for the bags (default: the package's bags/)")
-    parser.add_argument("--grasps", nargs="*", default=sorted(SAMPLE_OBJECTS), help="grasp types to record")
-    parser.add_argument("--demonstrator", type=int, default=None, help="demonstrator index (default config/demo.yaml)")
+    parser.add_argument("--out", type=_args.out_dir, default=None,
+                        help="folder for the bags (default: the package's bags/)")
+    parser.add_argument("--grasps", nargs="*", default=sorted(SAMPLE_OBJECTS), choices=sorted(SAMPLE_OBJECTS),
+                        help="grasp types to record")
+    parser.add_argument("--demonstrator", type=_args.seed, default=None,
+                        help="demonstrator index (default config/demo.yaml)")
     parser.set_defaults(func=run)
 
 
@@ -39,11 +43,14 @@ def run(args) -> int:
         work = out / f".{grasp}.work"
         shutil.rmtree(work, ignore_errors=True)
         opts = DemoOptions(object_name=SAMPLE_OBJECTS[grasp], grasp_type=grasp, demonstrator=args.demonstrator,
-                           out_dir=work, progress=lambda line: print(f"  {line}", flush=True))
+                           out_dir=work, progress=lambda line: print(f"  {line}", flush=True),
+                           alarm=lambda text: print(f"make-bags: {grasp}: {text}", file=sys.stderr, flush=True))
         print(f"make-bags: {grasp} on the {SAMPLE_OBJECTS[grasp]}", flush=True)
         try:
             run_demo(opts, execute_grasp=False, recorder_params={"exclude_regex": RECORDER_EXCLUDE})
-        except (NodeDied, RuntimeError, TimeoutError) as exc:
+        except NodeDied:  # said when it was noticed (alarm)
+            return 1
+        except (RuntimeError, TimeoutError) as exc:
             print(f"make-bags: {grasp}: {exc}", file=sys.stderr)
             return 1
         target = out / grasp

@@ -100,9 +100,11 @@ class Launcher:
         extra_args: Iterable[str] = (),
     ) -> NodeProcess:
         """Start executable `node`; `name` (default: node) labels its log and errors."""
-        label = name or node
+        return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
+
+    def run(self, label: str, command: list[str]) -> NodeProcess:
+        """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log)."""
         log_path = self.log_dir / f"{label}.log"
-        command = [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)]
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
         env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_path("fastdds.xml")))  # 50 ms heartbeats
@@ -122,14 +124,14 @@ class Launcher:
             if not process.alive:
                 raise NodeDied(process.name, process.popen.returncode, process.tail())
 
-    def stop(self, process: NodeProcess, timeout_s: float = 5.0) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL the process group; returns the exit code."""
-        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+    def stop(self, process: NodeProcess, timeout_s: float = 5.0, interrupted: bool = False) -> int | None:
+        """Stop the process group: SIGCONT (a stopped process could not finish), SIGINT (unless
+        `interrupted`: already sent), then SIGTERM, then SIGKILL; returns the exit code."""
+        steps = ((None if interrupted else signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0))
+        for sig, wait_s in steps:
             if not process.alive:
                 break
-            try:
-                os.killpg(process.popen.pid, sig)
-            except ProcessLookupError:
+            if sig is not None and not _signal(process, sig):
                 break
             try:
                 process.popen.wait(wait_s)
@@ -141,17 +143,25 @@ class Launcher:
         """Stop every process (all get SIGINT at once, then each is waited for)."""
         for process in self.processes:
             if process.alive:
-                try:
-                    os.killpg(process.popen.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-        return {process.name: self.stop(process, timeout_s) for process in self.processes}
+                _signal(process, signal.SIGINT)
+        return {process.name: self.stop(process, timeout_s, interrupted=True) for process in self.processes}
 
     def __enter__(self) -> Launcher:
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+def _signal(process: NodeProcess, sig: int) -> bool:
+    """Send `sig` to the process group (after SIGCONT, so that a stopped process can act on it);
+    False when the group is gone."""
+    try:
+        os.killpg(process.popen.pid, signal.SIGCONT)
+        os.killpg(process.popen.pid, sig)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 class ProcessWatch:
