@@ -3,13 +3,15 @@
 Every test session gets its own random ROS_DOMAIN_ID, localhost-only discovery and a ROS_LOG_DIR
 under the session's temp dir, so runs never cross-talk. `launch_node` starts real node executables
 as OS processes and always stops them, also when the test fails; `graph` is the test's GraphClient
-(pbd_grasp.graph.client) watching those processes, `rclpy_node` its node.
+(pbd_grasp.graph.client) watching those processes, `rclpy_node` its node. `small_disk` is a real
+2 MiB file system (tmpfs) for full-disk tests.
 """
 from __future__ import annotations
 
 import glob
 import os
 import random
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -81,3 +83,18 @@ def launch_node(launcher, graph):
         return process
 
     return start
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A real 2 MiB file system (tmpfs, mounted for the test: needs root) that fills up quickly."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True,
+                             text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.strip()}")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)

@@ -4,6 +4,8 @@
 GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
 duration) and returns a summary of the GraspResult and the controller's last status. With `bag`, a
 recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
+A recorder started before (same domain: `--domain-id`) records the whole episode too: the episode
+starts once every recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
 """
 from __future__ import annotations
 
@@ -24,6 +26,10 @@ from pbd_grasp.vocabulary import stamp_s
 NODES = ("hand_sim", "hybrid_controller")
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
+RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
+MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
+                  "/grasp/result", "/controller/status")
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
@@ -78,6 +84,12 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if bag:
         client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
     client.refuse_twins(NODES)
+    recorders = client.wait_for_recorders(EPISODE_TOPICS, RECORDER_S)
+    for recorder, left in recorders.items():
+        if left:
+            progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
+    if recorders:  # the publishers match a new subscription a moment after the graph shows it
+        client.spin_for(MATCH_SETTLE_S)
     answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
     if not answer.accepted:
         raise ValueError(f"hand_sim refused the grasp: {answer.message}")
