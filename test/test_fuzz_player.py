@@ -89,7 +89,7 @@ def test_fuzz_player(graph, tmp_path):
         name, value = refused_example or ("rate", float("nan"))
         bad = own.start("player", {"bag": str(valid), name: value}, name="player_bad")
         code = bad.popen.wait(30)
-        if code not in (1, 2) or f"parameter '{name}'" not in bad.tail():  # the player: 1 (README: 2)
+        if code != 2 or f"parameter '{name}'" not in bad.tail():
             tally.fail("player", f"{name}={value}: exit code {code}", detail=bad.tail())
         played = graph.collect(JointState, TOPIC, LOCKSTEP)
         good = own.start("player", {"bag": str(valid), "wait_for_subscribers_s": 10.0}, name="player_good")

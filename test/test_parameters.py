@@ -78,6 +78,8 @@ def test_describe_shows_unit_and_range_and_set_takes_effect_or_refuses_with_the_
     ("hand_sim", {"snapshot_dir": "/proc/no/such"}, "parameter 'snapshot_dir' '/proc/no/such' is not a writable"),
     ("hybrid_controller", {"episode_log_max_s": -1.0}, "parameter 'episode_log_max_s' must be > 0, got -1"),
     ("grasp_classifier", {"max_wrist_age_s": -1.0}, "parameter 'max_wrist_age_s' must be > 0, got -1"),
+    ("recorder", {"flush_s": -1.0}, "parameter 'flush_s' must be > 0, got -1"),
+    ("player", {"rate": -1.0, "bag": "bags/tripod"}, "parameter 'rate' must be > 0, got -1"),
 ])
 def test_a_bad_start_value_is_refused_naming_the_parameter(launch_node, node, params, message):
     with pytest.raises(NodeDied) as died:

@@ -18,6 +18,7 @@ from rosgraph_msgs.msg import Clock
 
 from pbd_grasp.bag import BagError, MetadataError, TopicFilter, open_checked
 from pbd_grasp.nodes.cell_node import CellNode, StopRequest, init_ros
+from pbd_grasp.parameters import ParameterError
 from pbd_grasp.parameters.player import SCHEMA
 from pbd_grasp.ros.discovery import matching_qos, message_class
 from pbd_grasp.ros.parameters import declare
@@ -116,13 +117,17 @@ class Player(CellNode):
 
 
 def main(args=None) -> int:
-    """Play the bag of parameter ``bag``; returns 0 when played (or stopped), 1 on a bad bag."""
+    """Play the bag of parameter ``bag``; returns 0 when played (or stopped), 1 on a bad bag, 2 for a
+    bad parameter."""
     stop = init_ros(args)
     node = None
     try:
         node = Player()
         node.play(stop)
         return 0
+    except ParameterError as exc:
+        rclpy.logging.get_logger("player").fatal(f"cannot start: {exc}")
+        return 2
     except (BagError, MetadataError, ValueError, OSError) as exc:
         rclpy.logging.get_logger("player").error(f"cannot play: {exc}")
         return 1

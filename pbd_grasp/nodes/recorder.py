@@ -25,6 +25,7 @@ from rclpy.node import Node
 
 from pbd_grasp.bag import BagWriter, RecordingStopped, TopicFilter, TopicInfo
 from pbd_grasp.nodes.cell_node import StopRequest, init_ros
+from pbd_grasp.parameters import ParameterError
 from pbd_grasp.parameters.recorder import SCHEMA
 from pbd_grasp.ros import rcl
 from pbd_grasp.ros.discovery import matching_qos, message_class, offered_qos
@@ -164,8 +165,8 @@ class Recorder(Node):
 
 
 def main(args=None) -> int:
-    """Run the recorder until SIGINT/SIGTERM; returns 0, or 1 if it could not record (a full disk:
-    the bag holds what fit)."""
+    """Run the recorder until SIGINT/SIGTERM; returns 0, 1 if it could not record (a full disk: the bag
+    holds what fit), 2 for a bad parameter."""
     stop = init_ros(args)
     node = None
     code = 0
@@ -176,6 +177,9 @@ def main(args=None) -> int:
         while not stop and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         node.drain(executor, stop)
+    except ParameterError as exc:
+        rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
+        code = 2
     except (ValueError, OSError) as exc:  # RecordingStopped (disk full) is an OSError
         rclpy.logging.get_logger("recorder").error(f"cannot record: {exc}")
         code = 1

@@ -30,6 +30,10 @@ _SCALAR = {bool: BOOL, int: INTEGER, float: DOUBLE, str: STRING}
 _ARRAY = {float: DOUBLE_ARRAY, int: INTEGER_ARRAY, str: STRING_ARRAY}
 
 
+class ParameterError(ValueError):
+    """A node's start value is wrong-typed or out of range (the node exits with code 2)."""
+
+
 def _kind_of(value) -> str:
     if isinstance(value, (list, tuple)):
         if not value:

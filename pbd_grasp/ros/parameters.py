@@ -14,7 +14,7 @@ from collections.abc import Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from pbd_grasp.parameters import DOUBLE, INTEGER, Parameter, Schema
+from pbd_grasp.parameters import DOUBLE, INTEGER, Parameter, ParameterError, Schema
 from pbd_grasp.ros import rcl
 
 
@@ -34,19 +34,24 @@ def descriptor(p: Parameter) -> ParameterDescriptor:
 def declare(node, schema: Schema, apply: Callable[[str, object], None] | None = None) -> dict:
     """Declare `schema` on `node`; returns the validated values (a dict the callbacks keep current).
 
-    Raises ValueError naming the parameter whose start value is wrong-typed or out of range.
+    Raises ParameterError naming the parameter whose start value is wrong-typed or out of range.
     """
     for p in schema:
         given = rcl.parameter_override(node, p.name)
-        if given is not None:
-            p.check(given)  # the schema's message (rclpy's checks below say less)
         try:
+            if given is not None:
+                p.check(given)  # the schema's message (rclpy's checks below say less)
             node.declare_parameter(p.name, p.default, descriptor(p))
         except InvalidParameterTypeException as exc:
-            raise ValueError(f"parameter '{p.name}' expects a {p.kind}: {exc}") from None
+            raise ParameterError(f"parameter '{p.name}' expects a {p.kind}: {exc}") from None
         except InvalidParameterValueException as exc:
-            raise ValueError(f"parameter '{p.name}': {exc} ({p.constraints()})") from None
-    values = schema.validate({p.name: node.get_parameter(p.name).value for p in schema})
+            raise ParameterError(f"parameter '{p.name}': {exc} ({p.constraints()})") from None
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+    try:
+        values = schema.validate({p.name: node.get_parameter(p.name).value for p in schema})
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
 
     def on_set(changes) -> SetParametersResult:
         proposed = dict(values)
