@@ -101,6 +101,19 @@ def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp
     assert_finished_bag(tmp_path / "run" / "bag")
 
 
+def test_a_demo_killed_with_sigkill_leaves_no_node_running_and_a_finished_bag(tmp_path, ros_env):
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo.wait_for_line("[3/6]")
+    nodes = nodes_of(demo, 7)
+    demo.process.kill()  # nothing of the command runs any more: the nodes learn it from the kernel
+    assert demo.finish() == -signal.SIGKILL
+    deadline = time.monotonic() + 20.0  # each node stops as on Ctrl-C: the recorder finishes its bag
+    while time.monotonic() < deadline and any(alive(pid) for pid in nodes):
+        time.sleep(0.1)
+    assert not [cmd for pid, cmd in nodes.items() if alive(pid)], "node processes left running"
+    assert_finished_bag(tmp_path / "run" / "bag")
+
+
 def test_a_node_killed_mid_run_is_named_within_a_second(tmp_path, ros_env):
     demo = Command("demo", "--out", str(tmp_path / "run"))
     demo.wait_for_line("[3/6]")  # the teacher is demonstrating: the classifier is needed now

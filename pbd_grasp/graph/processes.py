@@ -29,6 +29,9 @@ class NodeDied(RuntimeError):
         super().__init__(f"node '{name}' {state}; its last log lines:\n{last_lines}")
 
 
+# The prefix that ends a started process with SIGTERM when its launcher dies ([] without setpriv).
+PARENT_DEATH_SIGNAL = ["setpriv", "--pdeathsig", "TERM"] if shutil.which("setpriv") else []
+
 def find_executable(node: str) -> str:
     """Path of a node's executable: on PATH (the venv), else the colcon install's lib/pbd_grasp."""
     found = shutil.which(node)
@@ -104,7 +107,12 @@ class Launcher:
         return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
 
     def run(self, label: str, command: list[str]) -> NodeProcess:
-        """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log)."""
+        """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log).
+
+        The process gets SIGTERM when this one dies, even by SIGKILL (setpriv --pdeathsig, util-linux;
+        without setpriv it is left running then): a node stops as on Ctrl-C, a recorder finishes its
+        bag. The signal comes when the launching thread ends, so launch from a thread that outlives
+        the nodes (the main thread)."""
         log_path = self.log_dir / f"{label}.log"
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
@@ -112,7 +120,7 @@ class Launcher:
         env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
         with open(log_path, "wb") as log:
             popen = subprocess.Popen(
-                command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                [*PARENT_DEATH_SIGNAL, *command], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=env, start_new_session=True,
             )
         process = NodeProcess(label, popen, log_path)
