@@ -8,6 +8,7 @@ Units: [m], [rad], [N], [N m], [s].
 from __future__ import annotations
 
 import math
+import re
 
 from pbd_grasp.vocabulary import Approach, TablePose
 
@@ -24,6 +25,12 @@ MAX_STANDOFF_M = 5.0
 # BarrettHand BH8-280 joint ranges (models/barrett_hand/README.md): spread, proximal links [rad].
 SPREAD_RANGE_RAD = (0.0, math.pi)
 PROXIMAL_RANGE_RAD = (0.0, math.radians(140.0))
+# A measured joint angle may lie this far outside its joint's range (soft limits, contact) [rad];
+# farther is not a state of this hand (a bad sample).
+STATE_MARGIN_RAD = 0.2
+# A fingertip pad's measured normal force lies in [0, MAX_PAD_FORCE_N] [N] (50x its sensing range;
+# more, or a negative force, is not a measurement).
+MAX_PAD_FORCE_N = 1000.0
 # Actuator torque limits (spread, f1, f2, f3) [N m]: the motors' ctrlrange in bh280.xml.
 TORQUE_LIMIT_NM = (1.0, 1.5, 1.5, 1.5)
 # A grasp episode: at most this much simulated time [s] (600 000 ticks; the paper's episodes last 5 s).
@@ -65,6 +72,26 @@ def angle(name: str, value) -> float:
     return bounded(name, value, -MAX_ANGLE_RAD, MAX_ANGLE_RAD)
 
 
+def stamp(stamp) -> str:
+    """'' for a well-formed builtin_interfaces/Time (0 <= nanosec < 1e9), else why it is not (such a
+    stamp would convert to seconds other than it says)."""
+    if not 0 <= stamp.nanosec < 1_000_000_000:
+        return f"time stamp {stamp.sec} s {stamp.nanosec} ns is malformed (nanosec must be < 1e9)"
+    return ""
+
+
+_NOT_FILE_SAFE = re.compile(r"[^A-Za-z0-9._-]")
+MAX_FILE_STEM = 120  # characters of a file name made from an id (a file system allows 255 bytes)
+
+
+def file_stem(name: str, default: str) -> str:
+    """`name` (a plan id, ...) as one file name inside a folder: characters other than letters, digits,
+    '.', '_' and '-' become '_', leading dots are dropped, at most MAX_FILE_STEM characters; `default`
+    when nothing is left. Ids made of those characters stay as they are."""
+    stem = _NOT_FILE_SAFE.sub("_", name).lstrip(".")[:MAX_FILE_STEM]
+    return stem or default
+
+
 def table_pose(name: str, pose: TablePose) -> TablePose:
     """`pose` if its x, y lie on the table top and phi is a bounded finite angle; else ValueError."""
     for axis, value in (("x", pose.x), ("y", pose.y), ("phi", pose.phi)):
@@ -98,6 +125,19 @@ def preshape(name: str, values: tuple[float, float, float, float]) -> tuple[floa
 def gains(name: str, values: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
     """Four gains each within [0, MAX_GAIN], else ValueError naming `name`."""
     return tuple(bounded(f"{name}[{i}]", v, 0.0, MAX_GAIN) for i, v in enumerate(values))
+
+
+def hand_state(q, tactile) -> str:
+    """'' if q (spread, f1, f2, f3) [rad] lie within their joints' ranges +- STATE_MARGIN_RAD and the
+    3 pad forces [N] within [0, MAX_PAD_FORCE_N], else the reason they do not (a state sample)."""
+    ranges = (SPREAD_RANGE_RAD,) + (PROXIMAL_RANGE_RAD,) * 3
+    for i, (v, (lo, hi)) in enumerate(zip(q, ranges)):
+        if not lo - STATE_MARGIN_RAD <= v <= hi + STATE_MARGIN_RAD:
+            return f"joint {i} at {v:g} rad is outside its range [{lo:g}, {hi:g}] rad (+- {STATE_MARGIN_RAD})"
+    for i, f in enumerate(tactile):
+        if not 0.0 <= f <= MAX_PAD_FORCE_N:
+            return f"pad force {i} = {f:g} N is outside [0, {MAX_PAD_FORCE_N:g}] N"
+    return ""
 
 
 _L0, _L1, _L2, _L3 = TORQUE_LIMIT_NM

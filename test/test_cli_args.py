@@ -6,9 +6,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from process_tree import children
 
 from pbd_grasp.cli import main
+from pbd_grasp.procfs import children
 
 NOT_SQLITE = Path(__file__)  # this file: not a database
 
@@ -84,6 +84,17 @@ BAD = [
     ("bench sweep --workers -2", "--workers: must be within [0, 256], got -2"),
     ("bench sweep --scheduler local:x", "--scheduler: local:N, N worker processes: not a whole number"),
     ("train-grasps --trials 0", "--trials: must be within [1, 1000], got 0"),
+    ("grasp --bag {tmp}", "exists: choose a new folder"),
+    ("demo --bridge --out /proc/nope", "--out: cannot write in /proc/nope"),
+    ("bench loop --bridge --bridge-rate 0", "--bridge-rate: must be within (0, 1000], got 0"),
+    ("view /no/such/bag --png x.png", "bag: /no/such/bag is not a folder"),
+    ("view bags/tripod --png {tmp}", "is a folder, not a file"),
+    ("view bags/tripod --png x.png --width 0", "--width: must be within [64, 8192], got 0"),
+    ("view bags/tripod --png x.png --time -1", "--time: must be within [0, 86400], got -1"),
+    ("best-grasps --bag {tmp}", "exists: choose a new folder"),
+    ("best-grasps --bag {tmp}/new --top 0", "--top: must be within [1, 1000], got 0"),
+    ("best-grasps --bag {tmp}/new --db {not_sqlite}", "is not an SQLite database"),
+    ("bench soak --minutes 0", "--minutes: must be within (0, 1440], got 0"),
 ]
 
 

@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 import pytest
-from process_tree import children
+
+from pbd_grasp.procfs import children, program
 
 GRASP = ("grasp", "--object", "rice_box", "--grasp", "wrap", "--approach", "1.5708", "0", "0",
          "--preshape", "0", "0", "0", "0", "--gains", "0", "0", "0", "0", "--json")
@@ -110,7 +111,7 @@ def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure
     (a, b), start = two_hosts
     robot = start(b, "nodes", "nodes", "hybrid_controller", "--logs", str(tmp_path / "b_logs"))
     wait_for_line(tmp_path / "nodes.err", "up in ROS_DOMAIN_ID", robot, 60)
-    controller = next(pid for pid, cmd in children(robot.pid).items() if "hybrid_controller" in cmd)
+    controller = next(pid for pid, cmd in children(robot.pid).items() if program(cmd) == "hybrid_controller")
     assert namespace_of(controller) == b.ns
     sent = a.counter("tx_packets")
     grasp = start(a, "grasp", *GRASP, "--remote", "hybrid_controller")
@@ -138,7 +139,7 @@ def test_the_demo_runs_the_teacher_side_in_one_namespace_and_the_robot_side_in_t
     (a, b), start = two_hosts
     robot = start(b, "nodes", "nodes", "robot", "--logs", str(tmp_path / "b_logs"))
     wait_for_line(tmp_path / "nodes.err", "up in ROS_DOMAIN_ID", robot, 60)
-    running = {cmd.split()[1].rsplit("/", 1)[1]: pid for pid, cmd in children(robot.pid).items()}
+    running = {program(cmd): pid for pid, cmd in children(robot.pid).items()}
     assert set(running) == {"hand_sim", "hybrid_controller"}
     assert {namespace_of(pid) for pid in running.values()} == {b.ns}
     demo = start(a, "demo", "demo", "--remote", "robot", "--out", str(tmp_path / "demo"), "--json")

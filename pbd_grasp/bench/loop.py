@@ -37,6 +37,9 @@ GOALS = {"lockstep_over_pingpong_quiet": 0.8, "lockstep_over_pingpong_loaded": 0
          "realtime_late_over_floor_quiet": 2.0}
 FLOOR_S = 5.0  # length of each machine-floor measurement [s]
 RT_PRIORITY = 40  # --rt: SCHED_FIFO priority of both processes' main threads (middleware threads 41)
+# --bridge: the client subscribes before the loop runs to at least these many topics (/clock,
+# /hand/joint_states, /hand/tactile, /hand/episode, /hand/effort_command, /controller/status, /diagnostics)
+VIEWED_TOPICS = 7
 
 
 def add_arguments(parser) -> None:
@@ -53,6 +56,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--png", type=_args.out_file, default=Path("out/bench/loop_latency.png"),
                         help="histogram of the command latency per run")
     parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="with foxglove_bridge and a Foxglove client subscribed to every topic (their CPU use)")
+    parser.add_argument("--bridge-rate", type=_args.rate, default=None,
+                        help="the bridge's max_rate_hz [Hz] (default config/foxglove_bridge.yaml: 100)")
 
 
 def machine_floor(seconds: float) -> dict:
@@ -147,32 +154,46 @@ def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:
 def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tuple[dict, dict[str, np.ndarray]]:
     """Lockstep, real time and the ping-pong under one scheduling and load; their statistics."""
     from pbd_grasp.graph.loop_peer import LockstepPeer
+    from pbd_grasp.graph.viewer import LiveViewer
 
     name = f"{'rt' if rt_priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
     load = competing_load(3 * args.seconds + FLOOR_S + 60.0) if loaded else []
     out: dict = {}
     latencies: dict[str, np.ndarray] = {}
+    viewer = None
     try:
         out["machine_floor"] = machine_floor(min(args.seconds, FLOOR_S))
         peer = LockstepPeer(client, args.spin_s)
         controller = launcher.start("hybrid_controller", {"spin_s": args.spin_s, "rt_priority": rt_priority},
                                     name=f"hybrid_controller_{name}")
         peer.wait_for_controller()
+        if args.bridge:
+            viewer = LiveViewer(launcher, args.bridge_rate, name=f"foxglove_bridge_{name}")
+            out["bridge_topics"] = viewer.wait_subscribed(VIEWED_TOPICS)
         for mode in ("lockstep", "realtime"):
             peer.start_episode(f"{name}_{mode}", np.zeros(4))
+            cpu = viewer.cpu_s() if viewer else {}
             out[mode], latencies[f"{name} {mode}"] = _loop(peer, sim, args.seconds, mode == "realtime",
                                                           not args.no_clock)
+            if viewer:
+                out[mode]["viewer_cpu_percent"] = {k: round(100 * (v - cpu[k]) / out[mode]["wall_s"], 1)
+                                                   for k, v in viewer.cpu_s().items()}
+        if viewer:
+            out["bridge_client_received"] = viewer.stop().get("counts", {})
+            _stop(launcher, viewer.bridge)
         _stop(launcher, controller)
         pong = launcher.run(f"pong_{name}", [sys.executable, "-m", "pbd_grasp.graph.bench_pong", str(args.spin_s),
                                             str(rt_priority)])
         client.spin_until(lambda: peer.state_out.tac_pub.get_subscription_count() == 1
                           and client.node.count_publishers("/hand/effort_command") == 1, 30.0, "the pong process")
         client.spin_for(0.5)
-        peer.command = None
+        peer.plan_id, peer.command = "", None
         out["pingpong"], latencies[f"{name} pingpong"] = _loop(peer, None, args.seconds, False, not args.no_clock)
         _stop(launcher, pong)
         peer.close()
     finally:
+        if viewer:
+            viewer.stop()
         for process in load:
             process.kill()
             process.wait()
@@ -205,37 +226,43 @@ def _goals(result: dict) -> dict:
 
 
 def run(args) -> dict:
-    from pbd_grasp import realtime
-    from pbd_grasp.graph.client import GraphClient
-    from pbd_grasp.graph.processes import Launcher, ProcessWatch, private_domain
+    from pbd_grasp.graph.client import private_client
+    from pbd_grasp.graph.processes import Launcher
     from pbd_grasp.sim import HandSimulator
 
     sim = HandSimulator([ObjectPlacement(args.object, TablePose(0.0, 0.0))])
     approach = Approach(math.pi / 2, 0.0, 0.0)
     if sim.place_hand(approach, np.zeros(4)) != PLACED:
         raise RuntimeError(f"cannot place the hand at {approach} on {args.object}: {sim.placement_message}")
-    domain, env = private_domain(args.domain_id)
     priorities = {"off": (0,), "on": (RT_PRIORITY,), "both": (0, RT_PRIORITY)}[args.rt]
     loads = {"quiet": (False,), "loaded": (True,), "both": (False, True)}[args.loads]
     result: dict = {"goals": GOALS, "object": args.object, "seconds": args.seconds, "spin_s": args.spin_s,
                     "clock_per_tick": not args.no_clock, "cpu_count": os.cpu_count(), "runs": {}}
     latencies: dict[str, np.ndarray] = {}
-    with Launcher(tempfile.mkdtemp(prefix="bench_loop_"), env=env) as launcher, \
-            GraphClient("bench_loop", domain_id=domain, watch=ProcessWatch(launcher)) as client:
-        client.refuse_other_cell(("hybrid_controller", "hand_sim"))
-        for priority in priorities:
-            if priority:
-                problems = realtime.enable(priority, True)  # this process: hand_sim's side of the loop
-                if problems:
-                    result["rt_refused"] = problems
-                    continue
-            for loaded in loads:
-                name = f"{'rt' if priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
-                result["runs"][name], lat = _config(client, launcher, args, sim, priority, loaded)
-                latencies.update(lat)
-            realtime.set_normal()
+    with Launcher(tempfile.mkdtemp(prefix="bench_loop_")) as launcher:
+        client, launcher.env = private_client("bench_loop", launcher, ("hybrid_controller", "hand_sim"),
+                                              args.domain_id)
+        with client:
+            _configs(client, launcher, args, sim, priorities, loads, result, latencies)
     result["goals_met"] = _goals(result)
     if args.png and latencies:
         result["latency_png"] = _save_png(latencies, Path(args.png))
     result["load_avg_1min"] = round(os.getloadavg()[0], 2)
     return result
+
+
+def _configs(client, launcher, args, sim, priorities, loads, result: dict, latencies: dict) -> None:
+    """Every scheduling x load configuration asked for, into result['runs'] and `latencies`."""
+    from pbd_grasp import realtime
+
+    for priority in priorities:
+        if priority:
+            problems = realtime.enable(priority, True)  # this process: hand_sim's side of the loop
+            if problems:
+                result["rt_refused"] = problems
+                continue
+        for loaded in loads:
+            name = f"{'rt' if priority else 'normal'}_{'loaded' if loaded else 'quiet'}"
+            result["runs"][name], lat = _config(client, launcher, args, sim, priority, loaded)
+            latencies.update(lat)
+        realtime.set_normal()

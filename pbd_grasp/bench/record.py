@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from pbd_grasp import argtypes as _args
+from pbd_grasp import procfs
 
 GOAL_MSG_PER_S = 20_000
 
@@ -29,11 +30,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--image-hz", type=_args.number(0.0, 100.0), default=30.0, help="VGA images [Hz] (0 = none)")
     parser.add_argument("--seconds", type=_args.number(1.0, 600.0), default=5.0, help="length of each step [s]")
     parser.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: a private random one)")
-
-
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _bag_counts(bag: Path) -> dict[str, int]:
@@ -56,10 +52,10 @@ def _step(launcher, client, folder: Path, n_topics: int, args) -> dict:
     client.spin_for(1.0)
     traffic = launcher.run(f"traffic_{n_topics}", [sys.executable, "-m", "pbd_grasp.graph.bench_traffic", str(n_topics),
                                                    str(args.rate_hz), str(args.image_hz), str(args.seconds)])
-    cpu0, t0 = _cpu_s(recorder.popen.pid), time.monotonic()
+    cpu0, t0 = procfs.cpu_s(recorder.popen.pid), time.monotonic()
     traffic.popen.wait(args.seconds + 120.0)
     wall = time.monotonic() - t0
-    cpu = _cpu_s(recorder.popen.pid) - cpu0
+    cpu = procfs.cpu_s(recorder.popen.pid) - cpu0
     launcher.stop(recorder, timeout_s=30.0)
     sent = json.loads(traffic.tail(1))["sent"]
     got = _bag_counts(bag)
@@ -77,24 +73,28 @@ def _step(launcher, client, folder: Path, n_topics: int, args) -> dict:
 
 
 def run(args) -> dict:
-    from pbd_grasp.graph.client import GraphClient
-    from pbd_grasp.graph.processes import Launcher, private_domain
+    from pbd_grasp.graph.client import private_client
+    from pbd_grasp.graph.processes import Launcher
 
-    domain, env = private_domain(args.domain_id)
     result: dict = {"goal_msg_per_s": GOAL_MSG_PER_S, "rate_hz": args.rate_hz, "image_hz": args.image_hz,
                     "seconds": args.seconds, "steps": []}
-    with tempfile.TemporaryDirectory(prefix="bench_record_") as tmp, \
-            Launcher(Path(tmp) / "logs", env=env) as launcher, \
-            GraphClient("bench_record", domain_id=domain) as client:
-        for n_topics in sorted(args.topics):
-            step = _step(launcher, client, Path(tmp), n_topics, args)
-            result["steps"].append(step)
-            if not args.json:
-                print(json.dumps(step), file=sys.stderr, flush=True)
-            if step["drops"]:
-                break
+    with tempfile.TemporaryDirectory(prefix="bench_record_") as tmp, Launcher(Path(tmp) / "logs") as launcher:
+        client, launcher.env = private_client("bench_record", launcher, ("recorder", "bench_traffic"), args.domain_id)
+        with client:
+            _steps(launcher, client, Path(tmp), args, result)
     clean = [s for s in result["steps"] if not s["drops"] and s["images_recorded"] == s["images_sent"]]
     result["sustained_msg_per_s"] = max((s["recorded_msg_per_s"] for s in clean), default=0)
     result["first_drop_at_msg_per_s"] = next((s["offered_msg_per_s"] for s in result["steps"] if s["drops"]), None)
     result["goal_met"] = result["sustained_msg_per_s"] >= GOAL_MSG_PER_S
     return result
+
+
+def _steps(launcher, client, folder: Path, args, result: dict) -> None:
+    """The rising steps, until one loses messages."""
+    for n_topics in sorted(args.topics):
+        step = _step(launcher, client, folder, n_topics, args)
+        result["steps"].append(step)
+        if not args.json:
+            print(json.dumps(step), file=sys.stderr, flush=True)
+        if step["drops"]:
+            break

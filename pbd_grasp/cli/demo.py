@@ -37,6 +37,9 @@ def register(subparsers) -> None:
                              "object_recognizer grasp_mapper) that run on another host, started there with "
                              "`pbd-grasp nodes` on the same ROS_DOMAIN_ID: waited for instead of started")
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
+    parser.add_argument("--bridge", action="store_true",
+                        help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
+                             "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -60,7 +63,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       remote=args.remote)
+                       bridge=args.bridge, remote=args.remote)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -50,6 +50,8 @@ def register(subparsers) -> None:
     p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
     p.add_argument("--plot", type=_args.out_file, help="write a Fig.-7-style PNG of forces and joint angles")
     p.add_argument("--snapshot", type=_args.out_file, help="write a PNG of the final grasp")
+    p.add_argument("--bag", type=_args.new_dir, help="record every topic of the grasp (the 3-D scene /scene/markers "
+                                                   "included) into this new bag folder")
     p.add_argument("--timeout", type=_args.timeout_s, default=300.0, help="wall-time limit of the episode [s]")
     p.add_argument("--domain-id", type=_args.domain_id,
                    help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --remote: "
@@ -101,11 +103,11 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, remote=args.remote)
+                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3
-    except (TimeoutError, RuntimeError, ValueError) as exc:  # GraphTimeout, CellRunning, a refused plan
+    except (TimeoutError, RuntimeError, ValueError, OSError) as exc:  # GraphTimeout, CellRunning, refused plan, bag
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 2
     if args.plot and out["episode_log"]:
@@ -127,7 +129,7 @@ def run(args) -> int:
               f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N)")
         print(f"  sim {out['sim_time_s']:.2f} s, wall {out['wall_time_s']:.2f} s, {out['tick_timeouts']} tick "
               f"timeouts; logs {out['logs']}")
-        for key in ("plot", "snapshot"):
+        for key in ("plot", "snapshot", "bag"):
             if key in out:
                 print(f"  {key}: {out[key]}")
     return 0 if out["outcome"] == FORCE_CLOSURE else 1

@@ -11,7 +11,8 @@ rclpy use), and gives the commands that start node processes (`pbd-grasp demo`, 
   retry_s while unanswered (every request the cell's clients make is safe to repeat);
 - `collect(msg_type, topic, qos)`: a subscription that appends every message to a list;
 - `wait_for_nodes`, `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a
-  timeout.
+  timeout;
+- `wait_for_recorders`: before an episode, until every recorder on the graph records its topics.
 """
 from __future__ import annotations
 
@@ -25,10 +26,11 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from pbd_grasp import limits
-from pbd_grasp.graph.processes import ProcessWatch
+from pbd_grasp.graph.processes import ProcessWatch, private_domain, shared_domain
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
+RECORDER_NODES = ("recorder", "rosbag2_recorder")  # node names of recorders (this project's, ros2 bag's)
 # How long a command looks for another cell's nodes before it starts its own [s]: on localhost a node
 # is seen within ~0.2 s on a quiet machine; this leaves room for a busy one.
 DISCOVERY_S = 2.0
@@ -141,8 +143,20 @@ class GraphClient:
             self.spin_until(seen, wait_s, "discovery")
         except GraphTimeout:
             return
-        raise CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
-                          f"{', '.join(sorted(found))} already there; stop it or use another ROS_DOMAIN_ID")
+        raise self._cell_running(found, "already there")
+
+    def refuse_twins(self, names: Iterable[str]) -> None:
+        """Raise CellRunning when a node of `names` runs twice on this client's domain: the check after
+        this command's own nodes are up, for another cell that refuse_other_cell missed (discovery of a
+        busy machine can take longer than its wait) or that started meanwhile."""
+        seen = [n for n, _ in self.node.get_node_names_and_namespaces()]
+        twins = {n for n in set(names) if seen.count(n) > 1}
+        if twins:
+            raise self._cell_running(twins, "running twice")
+
+    def _cell_running(self, names: set[str], how: str) -> CellRunning:
+        return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
+                           f"{', '.join(sorted(names))} {how}; stop it or use another ROS_DOMAIN_ID")
 
     def wait_for_nodes(self, names: Iterable[str], timeout_s: float) -> None:
         """Until a node of every name is on the graph (on this host or another); GraphTimeout naming the
@@ -177,6 +191,27 @@ class GraphClient:
 
         self._discover(missing, f"subscriptions of '{subscriber}' to", timeout_s)
 
+    def wait_for_recorders(self, topics: Iterable[str], timeout_s: float) -> dict[str, set[str]]:
+        """Until every recorder node on the graph subscribes to each of `topics`, for at most timeout_s
+        [s] (a recorder polls the graph for new topics, then subscribes: an episode that starts before
+        would be missing its first messages from the bag). Returns {recorder: topics it did not take
+        in time} for every recorder (what its topic filter leaves out, or it is too slow).
+        """
+        wanted = set(topics)
+        node = self.node
+
+        def missing() -> dict[str, set[str]]:
+            names = {n for n in node.get_node_names() if n in RECORDER_NODES}
+            return {name: {t for t in wanted if not any(i.node_name == name
+                                                       for i in node.get_subscriptions_info_by_topic(t))}
+                    for name in names}
+
+        try:
+            self.spin_until(lambda: not any(missing().values()), timeout_s, "recorders")
+        except GraphTimeout:
+            pass
+        return missing()
+
     def wait_for_subscribers(self, topic_counts: dict[str, int], timeout_s: float) -> None:
         """Until each topic has at least the given number of subscribers."""
         def missing():
@@ -196,3 +231,36 @@ class GraphClient:
             self.spin_until(done, timeout_s, what)
         except GraphTimeout:
             raise GraphTimeout(f"{what} not up after {timeout_s:g} s: {sorted(left)}") from None
+
+
+def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None,
+                   tries: int = 5) -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`) and the environment for node processes in a ROS domain of
+    their own: `domain_id`, or a random private one (pbd_grasp.graph.processes.private_domain) where no
+    node of `nodes` runs yet, tried up to `tries` times. Raises CellRunning when none was free."""
+    for _ in range(1 if domain_id is not None else tries):
+        domain, env = private_domain(domain_id)
+        client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+        try:
+            client.refuse_other_cell(nodes)
+            return client, env
+        except CellRunning:
+            client.close()
+            if domain_id is not None:
+                raise
+    raise CellRunning(f"no free private ROS domain after {tries} tries (every one had one of {sorted(nodes)})")
+
+
+def shared_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None
+                  ) -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`) and the environment for node processes that talk to nodes on
+    other hosts (pbd_grasp.graph.processes.shared_domain: `domain_id` or ROS_DOMAIN_ID, the environment's
+    discovery). Raises CellRunning when a node of `nodes` already runs there."""
+    domain, env = shared_domain(domain_id)
+    client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+    try:
+        client.refuse_other_cell(nodes)
+    except BaseException:
+        client.close()
+        raise
+    return client, env

@@ -10,6 +10,7 @@ named with its last log lines (pbd_grasp.graph.client).
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -20,8 +21,9 @@ import yaml
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
-from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.client import CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.parameters import schema_of
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
@@ -30,6 +32,7 @@ from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns
 NODES = CELL_NODES  # started in this order: the recorder first, so that it sees every topic from its first message
 SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
             "/glove/start_demonstration")
+BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
 UNRECORDED_TOPICS = r"/rosout|/parameter_events"
 
@@ -47,6 +50,7 @@ class DemoOptions:
     variant: str | None = None
     progress: Callable[[str], None] = print
     alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
+    bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
     # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
     remote: tuple[str, ...] = ()
 
@@ -246,6 +250,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         raise FileExistsError(f"{bag_dir} exists: choose another --out or remove it")
     report.bag = str(bag_dir)
     started = time.monotonic()
+    refused = False
     launcher = Launcher(out / "logs")
     cell = Cell(launcher)
     cell.progress = opts.progress
@@ -259,6 +264,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
+        if opts.bridge:
+            launcher.start(BRIDGE)
+            opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
+                          "(layout config/foxglove_layout.json)")
         up_s = config["timeouts_s"]["graph_up"]
         if opts.remote:
             opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
@@ -267,6 +276,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
+        cell.client.refuse_twins(NODES)
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")
@@ -276,14 +286,24 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     except NodeDied as exc:
         opts.alarm(f"{exc}\nstopping the other nodes (the recorder last)")
         raise
+    except CellRunning:
+        refused = True
+        raise
     finally:
         cell.close()
-        _stop_recorder_last(launcher)
+        stop_recorder_last(launcher)
+        if refused:  # the bag this run began holds the other cell's messages too
+            shutil.rmtree(bag_dir, ignore_errors=True)
         report.wall_time_s = round(time.monotonic() - started, 2)
     return report
 
 
-def _stop_recorder_last(launcher: Launcher) -> None:
+def bridge_port() -> int:
+    """The port of config/foxglove_bridge.yaml."""
+    return schema_of(BRIDGE).load()["port"]
+
+
+def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
     others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"])

@@ -2,10 +2,13 @@
 
 `execute(plan)` starts both executables in a ROS domain of their own, sets hand_sim's scene to the plan's
 object, asks hand_sim to execute the GraspPlan (place the hand on the approach, precision: retract, then
-lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's last
-status. Either node may run on another host instead (`remote`, started there with `pbd-grasp nodes`): then
-the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery settings) and the
-lockstep loop runs over the network.
+lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's
+last status. Either node may run on another host instead (`remote`, started there with `pbd-grasp
+nodes`): then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
+settings) and the lockstep loop runs over the network. With `bag`, a
+recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
+A recorder started before (same domain: `--domain-id`) records the whole episode too: the episode
+starts once every recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
 """
 from __future__ import annotations
 
@@ -17,19 +20,24 @@ from pathlib import Path
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
-from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import SIDES, Launcher, ProcessWatch, discovery, private_domain, shared_domain
+from pbd_grasp.graph.client import private_client, shared_client
+from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
+from pbd_grasp.graph.processes import SIDES, Launcher, discovery
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
 NODES = SIDES["robot"]
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
+RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
+MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
+                  "/grasp/result", "/controller/status")
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            remote: tuple[str, ...] = ()) -> dict:
+            bag: Path | None = None, remote: tuple[str, ...] = ()) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
@@ -40,44 +48,23 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
                          "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
-    domain, env = shared_domain(domain_id) if remote else private_domain(domain_id)
-    where = f"{', '.join(remote)} on other hosts, {discovery(env)}" if remote else "localhost"
-    progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
     wall_start = time.perf_counter()
-    with Launcher(log_dir, env=env) as launcher, \
-            GraphClient("pbd_grasp_grasp", domain_id=domain, watch=ProcessWatch(launcher)) as client:
-        results = client.collect(GraspResult, "/grasp/result", EVENTS)
-        status = client.collect(ControllerStatus, "/controller/status", EVENTS)
-        client.refuse_other_cell(here)
-        pose = [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi]
-        if "hand_sim" in here:
-            sim_params = {"object_names": [plan.object_name], "realtime": realtime, "object_poses": pose,
-                          "variant": plan.object_variant, "camera_rate_hz": 0.0}
-            if snapshot_dir:
-                sim_params["snapshot_dir"] = str(snapshot_dir)
-            launcher.start("hand_sim", sim_params)
-        if "hybrid_controller" in here:
-            launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
-        progress(f"grasp: started {', '.join(here) or 'no node'}" + (f"; waiting for {', '.join(remote)}" if remote
-                                                                      else ""))
-        client.wait_for_nodes(NODES, START_S)
-        client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
-        client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
-        client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
-        # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
-        scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
-                                   variant=plan.object_variant, target=plan.object_name)
-        reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
-        if not reset.success:
-            raise ValueError(f"hand_sim refused the scene: {reset.message}")
-        answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
-        if not answer.accepted:
-            raise ValueError(f"hand_sim refused the grasp: {answer.message}")
-        client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
-                          "grasp result from hand_sim")
-        client.spin_for(STATUS_TAIL_S)
-        result = next(r for r in results if r.plan_id == plan.plan_id)
-        out = summary(result, [s for s in status if s.plan_id == plan.plan_id], time.perf_counter() - wall_start)
+    with Launcher(log_dir) as launcher:
+        if remote:
+            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id)
+            where = f"{', '.join(remote)} on other hosts, {discovery(launcher.env)}"
+        else:
+            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+            where = "localhost"
+        with client:
+            domain = client.context.get_domain_id()
+            progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
+            result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
+                                    bag, here)
+            stop_recorder_last(launcher)
+    out = summary(result, status, time.perf_counter() - wall_start)
+    if bag:
+        out["bag"] = str(bag)
     out["logs"], out["domain_id"] = str(log_dir), domain
     if snapshot and snapshot_dir:
         made = snapshot_dir / f"{plan.plan_id}.png"
@@ -87,6 +74,53 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     episode_log = log_dir / f"{plan.plan_id}.npz"
     out["episode_log"] = str(episode_log) if episode_log.is_file() else None
     return out
+
+
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
+    """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
+    `plan`; (its GraspResult, the controller's statuses of it)."""
+    results = client.collect(GraspResult, "/grasp/result", EVENTS)
+    status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+    sim_params = {"object_names": [plan.object_name], "realtime": realtime,
+                  "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
+                  "variant": plan.object_variant, "camera_rate_hz": 0.0}
+    if snapshot_dir:
+        sim_params["snapshot_dir"] = str(snapshot_dir)
+    if bag:
+        launcher.start("recorder", {"output": str(bag)})
+    if "hand_sim" in here:
+        launcher.start("hand_sim", sim_params)
+    if "hybrid_controller" in here:
+        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+    waiting = [n for n in NODES if n not in here]
+    progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
+             + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
+    client.wait_for_nodes(NODES, START_S)
+    client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
+    client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
+    client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+    if bag:
+        client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
+    client.refuse_twins(NODES)
+    recorders = client.wait_for_recorders(EPISODE_TOPICS, RECORDER_S)
+    for recorder, left in recorders.items():
+        if left:
+            progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
+    if recorders:  # the publishers match a new subscription a moment after the graph shows it
+        client.spin_for(MATCH_SETTLE_S)
+    # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
+    scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
+                               variant=plan.object_variant, target=plan.object_name)
+    reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
+    if not reset.success:
+        raise ValueError(f"hand_sim refused the scene: {reset.message}")
+    answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
+    if not answer.accepted:
+        raise ValueError(f"hand_sim refused the grasp: {answer.message}")
+    client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
+                      "grasp result from hand_sim")
+    client.spin_for(STATUS_TAIL_S)
+    return next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id]
 
 
 def summary(result, status: list, wall_s: float) -> dict:

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, ProcessWatch, discovery, shared_domain
+from pbd_grasp.graph.client import shared_client
+from pbd_grasp.graph.processes import Launcher, discovery
 
 START_S = 60.0  # node processes up and on the graph [s]
 WATCH_S = 1.0  # spin period while serving [s]
@@ -21,17 +21,18 @@ WATCH_S = 1.0  # spin period while serving [s]
 def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print) -> None:
     """Start `nodes` and keep them running until an exception: NodeDied (checked every WATCH_S [s]),
     CellRunning, GraphTimeout, KeyboardInterrupt; the processes are always stopped on the way out."""
-    domain, env = shared_domain(domain_id)
-    if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
-        progress(f"nodes: warning: {discovery(env)}: nodes on other hosts will not find these "
-                 f"(unset it or set SUBNET)")
-    with Launcher(log_dir, env=env) as launcher, \
-            GraphClient("pbd_grasp_nodes", domain_id=domain, watch=ProcessWatch(launcher)) as client:
-        client.refuse_other_cell(nodes)
-        for node in nodes:
-            launcher.start(node)
-        client.wait_for_nodes(nodes, START_S)
-        progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={domain} ({discovery(env)}); logs in "
-                 f"{log_dir}; Ctrl-C stops them")
-        while True:
-            client.spin_for(WATCH_S)
+    with Launcher(log_dir) as launcher:
+        client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id)
+        with client:
+            where = discovery(launcher.env)
+            if launcher.env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
+                progress(f"nodes: warning: {where}: nodes on other hosts will not find these (unset it or set "
+                         f"SUBNET)")
+            for node in nodes:
+                launcher.start(node)
+            client.wait_for_nodes(nodes, START_S)
+            client.refuse_twins(nodes)
+            progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={client.context.get_domain_id()} ({where}); "
+                     f"logs in {log_dir}; Ctrl-C stops them")
+            while True:
+                client.spin_for(WATCH_S)
