@@ -3,6 +3,7 @@
 and a scheduler SIGKILLed mid-sweep lose and duplicate nothing, and a re-run completes the sweep."""
 import json
 import os
+import pickle
 import shutil
 import signal
 import socket
@@ -86,7 +87,9 @@ def test_a_local_cluster_of_two_workers_gives_exactly_the_rows_of_the_process_po
     rows = table(tmp_path / "pool.sqlite")
     assert len(rows) == (27 * 6 if mode == "kinematic" else 27)
     assert pool.counts["force_closure"] > 0 and pool.counts["discarded_table"] > 0
-    # The simulator is built once per worker process and reused by every later job there.
+    # A task is its jobs' parameters (about 2 kB for the largest one), never a simulator: that is built
+    # once per worker process and reused by every later job there.
+    assert len(pickle.dumps((local2.expected, tuple(jobs[:cluster.MAX_BATCH])))) < 4096
     cached = local2.client.run(lambda: sweep._simulator.cache_info().misses)
     assert set(cached.values()) == {1}
 
