@@ -10,7 +10,8 @@ rclpy use), and gives the commands that start node processes (`pbd-grasp demo`, 
 - `call(service, request, timeout_s)`: a service call with a named timeout per call, re-sent every
   retry_s while unanswered (every request the cell's clients make is safe to repeat);
 - `collect(msg_type, topic, qos)`: a subscription that appends every message to a list;
-- `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a timeout;
+- `wait_for_nodes`, `wait_for_topics`, `wait_for_services`, `wait_for_subscriber`: graph discovery with a
+  timeout;
 - `wait_for_recorders`: before an episode, until every recorder on the graph records its topics.
 """
 from __future__ import annotations
@@ -25,7 +26,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from pbd_grasp import limits
-from pbd_grasp.graph.processes import ProcessWatch, private_domain
+from pbd_grasp.graph.processes import ProcessWatch, private_domain, shared_domain
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
@@ -157,6 +158,13 @@ class GraphClient:
         return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
                            f"{', '.join(sorted(names))} {how}; stop it or use another ROS_DOMAIN_ID")
 
+    def wait_for_nodes(self, names: Iterable[str], timeout_s: float) -> None:
+        """Until a node of every name is on the graph (on this host or another); GraphTimeout naming the
+        missing ones."""
+        wanted = set(names)
+        self._discover(lambda: wanted - {n for n, _ in self.node.get_node_names_and_namespaces()}, "nodes",
+                       timeout_s)
+
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
         """Until every topic has a publisher; GraphTimeout naming the missing ones."""
         wanted = set(topics)
@@ -241,3 +249,18 @@ def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | N
             if domain_id is not None:
                 raise
     raise CellRunning(f"no free private ROS domain after {tries} tries (every one had one of {sorted(nodes)})")
+
+
+def shared_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None
+                  ) -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`) and the environment for node processes that talk to nodes on
+    other hosts (pbd_grasp.graph.processes.shared_domain: `domain_id` or ROS_DOMAIN_ID, the environment's
+    discovery). Raises CellRunning when a node of `nodes` already runs there."""
+    domain, env = shared_domain(domain_id)
+    client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+    try:
+        client.refuse_other_cell(nodes)
+    except BaseException:
+        client.close()
+        raise
+    return client, env

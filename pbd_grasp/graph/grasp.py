@@ -1,8 +1,11 @@
 """One grasp through the two-process 1 kHz loop: hand_sim + hybrid_controller as node processes.
 
-`execute(plan)` starts both executables in a ROS domain of their own, asks hand_sim to execute the
-GraspPlan (place the hand on the approach, precision: retract, then lockstep control for the plan's
-duration) and returns a summary of the GraspResult and the controller's last status. With `bag`, a
+`execute(plan)` starts both executables in a ROS domain of their own, sets hand_sim's scene to the plan's
+object, asks hand_sim to execute the GraspPlan (place the hand on the approach, precision: retract, then
+lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's
+last status. Either node may run on another host instead (`remote`, started there with `pbd-grasp
+nodes`): then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
+settings) and the lockstep loop runs over the network. With `bag`, a
 recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
 A recorder started before (same domain: `--domain-id`) records the whole episode too: the episode
 starts once every recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
@@ -15,15 +18,15 @@ import time
 from pathlib import Path
 
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
-from pbd_grasp_msgs.srv import ExecuteGrasp
+from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
-from pbd_grasp.graph.client import private_client
+from pbd_grasp.graph.client import private_client, shared_client
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
-from pbd_grasp.graph.processes import Launcher
+from pbd_grasp.graph.processes import SIDES, Launcher, discovery
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
-NODES = ("hand_sim", "hybrid_controller")
+NODES = SIDES["robot"]
 START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
@@ -34,20 +37,30 @@ EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None) -> dict:
+            bag: Path | None = None, remote: tuple[str, ...] = ()) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
-    per-tick log, <log_dir>/<plan_id>.npz)."""
+    per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
+    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here)."""
+    here = tuple(n for n in NODES if n not in remote)
+    if "hand_sim" in remote and (realtime or snapshot):
+        raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
+                         "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
     with Launcher(log_dir) as launcher:
-        client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+        if remote:
+            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id)
+            where = f"{', '.join(remote)} on other hosts, {discovery(launcher.env)}"
+        else:
+            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+            where = "localhost"
         with client:
             domain = client.context.get_domain_id()
-            progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} (localhost); logs in {log_dir}")
+            progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
             result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
-                                    bag)
+                                    bag, here)
             stop_recorder_last(launcher)
     out = summary(result, status, time.perf_counter() - wall_start)
     if bag:
@@ -63,9 +76,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     return out
 
 
-def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag):
-    """Start the two nodes (and a recorder into `bag`), execute `plan`; (its GraspResult, the
-    controller's statuses of it)."""
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
+    """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
+    `plan`; (its GraspResult, the controller's statuses of it)."""
     results = client.collect(GraspResult, "/grasp/result", EVENTS)
     status = client.collect(ControllerStatus, "/controller/status", EVENTS)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
@@ -75,10 +88,15 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
         sim_params["snapshot_dir"] = str(snapshot_dir)
     if bag:
         launcher.start("recorder", {"output": str(bag)})
-    launcher.start("hand_sim", sim_params)
-    launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
-    progress(f"grasp: started {', '.join(p.name for p in launcher.processes)}")
-    client.wait_for_services(["/hand_sim/execute_grasp"], START_S)
+    if "hand_sim" in here:
+        launcher.start("hand_sim", sim_params)
+    if "hybrid_controller" in here:
+        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+    waiting = [n for n in NODES if n not in here]
+    progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
+             + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
+    client.wait_for_nodes(NODES, START_S)
+    client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
     client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
     client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
     if bag:
@@ -90,6 +108,12 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
             progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
     if recorders:  # the publishers match a new subscription a moment after the graph shows it
         client.spin_for(MATCH_SETTLE_S)
+    # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
+    scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
+                               variant=plan.object_variant, target=plan.object_name)
+    reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
+    if not reset.success:
+        raise ValueError(f"hand_sim refused the scene: {reset.message}")
     answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
     if not answer.accepted:
         raise ValueError(f"hand_sim refused the grasp: {answer.message}")
