@@ -19,5 +19,7 @@ hand_sim:
     object_poses: [-0.25, 0.12, 0.3,   0.05, 0.22, -0.4,   0.28, 0.15, 1.2,   -0.28, -0.15, 0.0,
                    0.30, -0.12, 0.0]
     arm_base_m: [0.0, 0.55, 0.75]  # virtual arm shoulder (robot side of the table) [m]
-    reach_m: 1.0                   # palm starts farther than this from the shoulder -> discarded_reach [m]
+    reach_m: 1.0                   # the arm reaches this far from its shoulder; a start beyond -> discarded_reach [m]
+    wrist_offset_m: 0.0            # reach measured this far behind the palm (0.076: the BH8-280 wrist flange) [m]
+    breakaway: true                # TorqueSwitch on; false: distal joint fixed at 1/3 of the proximal (paper's model)
     breakaway_force_n: 3.0         # proximal-link contact force that releases the distal link [N]

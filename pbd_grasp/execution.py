@@ -91,14 +91,16 @@ class EpisodeLog:
                        contact_time_s=None if math.isnan(contact) else contact)
 
 
-def approach_object(sim, plan: PlannedGrasp) -> str:
+def approach_object(sim, plan: PlannedGrasp, fixed_hand: bool = False) -> str:
     """Place the hand on the plan's approach (computed for its believed pose) until just before
     contact and, for a precision grasp, retract it `retractions` times by `retraction_distance_m`.
+    fixed_hand: the approach stops at the object as believed, not as it is (HandSimulator.place_hand).
 
     Returns PLACED or the discard outcome of the placement (the node graph and the sweeps share this).
     """
     scheme = plan.scheme
-    placed = sim.place_hand(plan.approach, scheme.preshape_rad, believed_pose=plan.object_pose)
+    placed = sim.place_hand(plan.approach, scheme.preshape_rad, believed_pose=plan.object_pose,
+                            fixed_hand=fixed_hand)
     if placed == PLACED and scheme.strategy == PRECISION:
         for _ in range(scheme.retractions):
             sim.retract(scheme.retraction_distance_m)
@@ -107,7 +109,8 @@ def approach_object(sim, plan: PlannedGrasp) -> str:
 
 def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = None,
                 params: ControllerParams | None = None, record: bool = False,
-                early_stop: EarlyStop | None = None) -> tuple[GraspOutcome, EpisodeLog | None]:
+                early_stop: EarlyStop | None = None,
+                fixed_hand: bool = False) -> tuple[GraspOutcome, EpisodeLog | None]:
     """Execute `plan` on `sim` (a pbd_grasp.sim.HandSimulator, already reset to its scene).
 
     Args:
@@ -116,6 +119,8 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
         record: keep an EpisodeLog of every tick.
         early_stop: end the episode as soon as these rules decide it (pbd_grasp.early_stop); None =
             the plan's whole duration (the paper's protocol).
+        fixed_hand: place the hand for the plan's believed pose without re-approaching the object
+            where it really stands (`approach_object`; paper Fig. 10).
     Returns:
         The outcome (discarded_* when the approach is refused, simulation_error when MuJoCo
         diverges, else the simulator's evaluation at the end or at the early decision) and the log
@@ -125,7 +130,7 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
     controller = controller or HybridController(params or ControllerParams())
     base = params or controller.params
     ctrl_params, setpoints = controller_setup(plan, base)
-    placed = approach_object(sim, plan)
+    placed = approach_object(sim, plan, fixed_hand)
     if placed != PLACED:
         return GraspOutcome(placed, wall_time_s=time.perf_counter() - wall_start,
                             message=f"approach refused: {placed}"), None

@@ -16,6 +16,8 @@ TABLE_HALF_EXTENT_M = (0.6, 0.4)
 # The virtual arm that carries the hand: its shoulder in the world [m] and its reach [m].
 ARM_BASE_M = (0.0, 0.55, 0.75)
 REACH_M = 1.0
+# Largest arm reach (and wrist offset) a SimParams or a hand_sim parameter may give [m].
+MAX_REACH_M = 5.0
 # Any angle given to the cell (approach angles, object rotations) lies within +-MAX_ANGLE_RAD.
 MAX_ANGLE_RAD = 4 * math.pi
 # The start of an approach: palm distance from the object's centre of mass (0, MAX_STANDOFF_M] [m]
@@ -30,6 +32,8 @@ TORQUE_LIMIT_NM = (1.0, 1.5, 1.5, 1.5)
 MAX_EPISODE_S = 600.0
 # Grasp force set-point [N]: the fingertip sensing range of the BH8-280 (about 20 N at 5 cm).
 MAX_FORCE_SETPOINT_N = 20.0
+# Largest proximal-link force at which the TorqueSwitch may be set to break away [N].
+MAX_BREAKAWAY_FORCE_N = 100.0
 # Diagonal of the controller's D: each gain within [0, MAX_GAIN].
 MAX_GAIN = 100.0
 # Precision strategy: retractions (a uint8 in GraspPlan) and the total distance [m].

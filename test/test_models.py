@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pbd_grasp.resources import share_path
-from pbd_grasp.sim import HandSimulator
+from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.sim.scene import table_to_world
 from pbd_grasp.vocabulary import JOINT_NAMES, OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose
 
@@ -74,6 +74,23 @@ def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
         state = sim.step(np.array([0.0, -0.3, -0.3, -0.3]))
     q = state.joint_positions_rad
     np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=5e-3)
+
+
+def test_without_breakaway_the_distal_keeps_a_third_of_the_proximal_at_any_force():
+    # As above, but SimParams(breakaway=False): the paper's model, the 1:3 relation stays.
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], params=SimParams(breakaway=False))
+    assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
+    pressed = 0.0
+    for _ in range(1500):
+        q = sim.step(np.array([0.0, 0.3, 0.3, 0.3])).joint_positions_rad
+        pressed = max(pressed, float(sim.data.sensordata[3:6].max()))
+    assert pressed > 2 * sim.params.breakaway_force_n  # pressed well past the breakaway force
+    np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=5e-3)
+    # The kinematic close keeps it too: a blocked proximal link stops its distal link.
+    sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4))
+    sim.kinematic_close(np.zeros(4))
+    q = sim.state().joint_positions_rad
+    np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=1e-9)
 
 
 def test_a_known_weight_on_a_pad_reads_m_g_within_5_percent():

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pbd_grasp.sim import HandSimulator
+from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.sim.scene import TABLE_TOP_Z
 from pbd_grasp.vocabulary import (
     DISCARDED_REACH,
@@ -47,6 +47,59 @@ def test_an_object_beyond_the_arm_is_out_of_reach():
     sim = HandSimulator([ObjectPlacement("orange", TablePose(0.0, -0.38))])  # teacher's edge
     assert sim.place_hand(Approach(np.pi / 2, -np.pi / 2, 0.0, 0.35), DISC) == DISCARDED_REACH
     assert sim.place_hand(FROM_ABOVE, DISC) == PLACED
+
+
+def test_the_arm_reach_is_measured_at_the_wrist_behind_the_palm():
+    # Shoulder beside the table at +y: an approach from the far side (-y) starts farther from it.
+    params = SimParams(wrist_offset_m=0.076, reach_m=0.70)
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], "detailed", params=params)
+    far, near = Approach(np.pi / 4, -np.pi / 2, 0.0, 0.25), Approach(np.pi / 4, np.pi / 2, 0.0, 0.25)
+    centre = np.array([0.0, 0.0, TABLE_TOP_Z + 0.095])
+    u = np.array([0.0, -np.sin(np.pi / 4), np.cos(np.pi / 4)])
+    expected = np.linalg.norm(centre + (0.25 + 0.076) * u - np.array(params.arm_base_m))
+    assert sim.arm_distance_m(far) == pytest.approx(expected, abs=1e-9) and expected > 0.70
+    assert sim.place_hand(far, OPEN) == DISCARDED_REACH and "reach" in sim.placement_message
+    assert sim.arm_distance_m(near) < 0.70 and sim.place_hand(near, OPEN) == PLACED
+    # Off (the default reach of 1 m at the palm) nothing at the table centre is out of reach.
+    default = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], "detailed")
+    assert default.place_hand(far, OPEN) == PLACED
+
+
+def test_a_fixed_hand_is_placed_for_the_believed_pose_and_stays_there():
+    bottle = lambda pose: HandSimulator([ObjectPlacement("bottle", pose)], "detailed")  # noqa: E731
+    side = Approach(np.pi / 2, 0.0, 0.0, 0.25)
+    nominal = bottle(TablePose(0.0, 0.0))
+    assert nominal.place_hand(side, OPEN) == PLACED
+    palm, quat = nominal.palm_pose()
+    # The bottle really stands 40 mm farther from the palm (-x): a fixed hand stays where it was for
+    # (0, 0), a re-approaching one follows the bottle (at most to the believed centre, where its search ends).
+    moved = bottle(TablePose(-0.04, 0.0))
+    assert moved.place_hand(side, OPEN, believed_pose=TablePose(0.0, 0.0), fixed_hand=True) == PLACED
+    np.testing.assert_allclose(moved.palm_pose()[0], palm, atol=1e-12)
+    np.testing.assert_allclose(moved.palm_pose()[1], quat, atol=1e-12)
+    assert moved.object_pose("bottle").x == pytest.approx(-0.04)
+    assert moved.place_hand(side, OPEN, believed_pose=TablePose(0.0, 0.0)) == PLACED
+    assert palm[0] - moved.palm_pose()[0][0] > 0.03
+    # A bottle that stands where the fixed hand is: inside the hand, refused.
+    inside = bottle(TablePose(0.03, 0.0))
+    assert inside.place_hand(side, OPEN, believed_pose=TablePose(0.0, 0.0), fixed_hand=True) == DISCARDED_REACH
+    assert "inside the hand" in inside.placement_message
+
+
+def test_object_scale_resizes_the_target_and_keeps_it_on_the_table():
+    import mujoco
+
+    scaled = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], "detailed",
+                           params=SimParams(object_scale=(0.8, 1.0, 1.2)))
+    m, d = scaled.model, scaled.data
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rice_box")
+    box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "rice_box")
+    np.testing.assert_allclose(m.geom_size[box], [0.056, 0.03, 0.114])
+    assert m.body_subtreemass[body] == pytest.approx(0.5)  # the same contents
+    assert d.xpos[body][2] - 0.114 == pytest.approx(TABLE_TOP_Z)  # the bottom rests on the table
+    with pytest.raises(ValueError, match="uniform scale"):
+        HandSimulator([ObjectPlacement("mug", TablePose(0.0, 0.0))], "primitive",
+                      params=SimParams(object_scale=(0.8, 1.0, 1.2)))
 
 
 def test_believed_pose_shifts_the_approach():

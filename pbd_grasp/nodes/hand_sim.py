@@ -69,6 +69,7 @@ class HandSimNode(CellNode):
         poses = np.reshape(p["object_poses"], (-1, 3))
         self.objects = [ObjectPlacement(n, TablePose(*map(float, xyz))) for n, xyz in zip(p["object_names"], poses)]
         params = SimParams(arm_base_m=tuple(p["arm_base_m"]), reach_m=p["reach_m"],
+                           wrist_offset_m=p["wrist_offset_m"], breakaway=p["breakaway"],
                            breakaway_force_n=p["breakaway_force_n"])
         self.sim = HandSimulator(self.objects, p["variant"], params=params)
         self.pacer = Pacer(self._pacer_settings())

@@ -47,8 +47,12 @@ SCHEMA = Schema("hand_sim", [
               "x, y [m], phi [rad] per object of object_names, table frame"),
     Parameter("arm_base_m", list(limits.ARM_BASE_M), "shoulder of the virtual arm in the world", "m",
               -5.0, 5.0, length=3),
-    Parameter("reach_m", limits.REACH_M, "palm starts farther than this from the shoulder -> discarded_reach",
-              "m", 0.0, 5.0, open_low=True),
+    Parameter("reach_m", limits.REACH_M, "the arm reaches this far from its shoulder (measured wrist_offset_m "
+              "behind the palm); a start beyond it -> discarded_reach", "m", 0.0, limits.MAX_REACH_M, open_low=True),
+    Parameter("wrist_offset_m", 0.0, "where the reach is measured: this far behind the palm along the approach",
+              "m", 0.0, limits.MAX_REACH_M),
+    Parameter("breakaway", True, "TorqueSwitch on (false: each finger's distal joint keeps 1/3 of its proximal "
+              "angle at any force)"),
     Parameter("breakaway_force_n", 3.0, "proximal-link contact force that releases the distal link", "N",
-              0.0, 100.0, open_low=True),
+              0.0, limits.MAX_BREAKAWAY_FORCE_N, open_low=True),
 ], _check)

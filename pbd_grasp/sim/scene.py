@@ -45,9 +45,11 @@ def scene_xml(names: tuple[str, ...], variant: str) -> str:
     return f'<mujoco model="pbd_cell">\n{body}\n</mujoco>\n'
 
 
-def table_to_world(pose: TablePose, name: str, variant: str) -> tuple[np.ndarray, np.ndarray]:
-    """World position (3,) [m] and quaternion (4,) (w, x, y, z) of an object resting at `pose`."""
-    pos = np.array([pose.x, pose.y, TABLE_TOP_Z + REST_HEIGHT_M[(name, variant)]])
+def table_to_world(pose: TablePose, name: str, variant: str,
+                   height_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """World position (3,) [m] and quaternion (4,) (w, x, y, z) of an object resting at `pose`
+    (height_scale: its geometry scaled by this along z, see `build_model`)."""
+    pos = np.array([pose.x, pose.y, TABLE_TOP_Z + height_scale * REST_HEIGHT_M[(name, variant)]])
     quat = np.array([np.cos(pose.phi / 2), 0.0, 0.0, np.sin(pose.phi / 2)])
     return pos, quat
 
@@ -70,18 +72,54 @@ def validate_scene(names, poses, variant: str, target: str | None) -> str:
     return target
 
 
+NO_SCALE = (1.0, 1.0, 1.0)
+
+
+def scale_body(spec: mujoco.MjSpec, name: str, scale: tuple[float, float, float]) -> None:
+    """Scale the geometry of body `name` by (sx, sy, sz) along its own axes, in place.
+
+    Every geom's position and size are scaled; its mass attribute is kept (a bigger box of the same
+    contents), so MuJoCo recomputes the inertia from the new shape. Exact for axis-aligned boxes;
+    any other geom (sphere, cylinder, capsule, ellipsoid or a turned box) only takes a uniform scale.
+    Raises ValueError for factors that are not positive and finite or that a geom cannot take.
+    """
+    sx, sy, sz = (float(v) for v in scale)
+    if not all(np.isfinite(v) and v > 0 for v in (sx, sy, sz)):
+        raise ValueError(f"object scale must be three positive finite factors, got {scale!r}")
+    uniform = sx == sy == sz
+    compiled = spec.compile()  # orientations given as euler angles are resolved here
+    body_id = mujoco.mj_name2id(compiled, mujoco.mjtObj.mjOBJ_BODY, name)
+    geoms = np.flatnonzero(compiled.geom_bodyid == body_id)
+    for geom, g in zip(spec.body(name).geoms, geoms):
+        aligned = (compiled.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+                   and np.allclose(compiled.geom_quat[g], [1.0, 0.0, 0.0, 0.0]))
+        if not np.isnan(geom.fromto[0]):  # MuJoCo marks an unset fromto by a NaN first element
+            raise ValueError(f"object scale: geom {geom.name!r} of {name} is given by fromto (not supported)")
+        if not (aligned or uniform):
+            raise ValueError(f"object scale {scale!r}: geom {geom.name!r} of {name} is not an axis-aligned "
+                             "box, so only a uniform scale keeps its shape")
+        geom.pos = np.asarray(geom.pos) * (sx, sy, sz)
+        geom.size = np.asarray(geom.size) * ((sx, sy, sz) if aligned else sx)
+
+
 @lru_cache(maxsize=32)
-def _compiled(names: tuple[str, ...], variant: str, target: str) -> mujoco.MjModel:
+def _compiled(names: tuple[str, ...], variant: str, target: str,
+              target_scale: tuple[float, float, float]) -> mujoco.MjModel:
     spec = mujoco.MjSpec.from_string(scene_xml(names, variant))
     for name in names:
         if name != target:
             spec.delete(spec.joint(name))
+    if tuple(target_scale) != NO_SCALE:
+        scale_body(spec, target, target_scale)
     return spec.compile()
 
 
-def build_model(names: tuple[str, ...], variant: str, target: str) -> mujoco.MjModel:
-    """A fresh (caller-owned) model of the scene; compiled models are cached per (names, variant, target)."""
-    return copy.copy(_compiled(tuple(names), variant, target))
+def build_model(names: tuple[str, ...], variant: str, target: str,
+                target_scale: tuple[float, float, float] = NO_SCALE) -> mujoco.MjModel:
+    """A fresh (caller-owned) model of the scene; compiled models are cached per (names, variant,
+    target, target_scale). target_scale: (3,) factors on the target's geometry (`scale_body`); its
+    resting height scales with the z factor (`table_to_world(..., height_scale)`)."""
+    return copy.copy(_compiled(tuple(names), variant, target, tuple(float(v) for v in target_scale)))
 
 
 def max_radius(model: mujoco.MjModel, data: mujoco.MjData, body_id: int) -> float:

@@ -12,6 +12,7 @@ could resist any wrench on the object, so it holds it; the object is not lifted.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -49,22 +50,43 @@ HOME_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
 class SimParams:
     """Tunables of the simulator (config/hand_sim.yaml carries the same names).
 
-    arm_base_m: (3,) world position of the (virtual) arm's shoulder; reach_m: farthest palm start
-    from it; gap_m: space left between hand and object after the approach; march_step_m: coarse step
-    of the approach search; breakaway_force_n: proximal-link contact force at which the TorqueSwitch
-    releases the distal link; close_step_rad: coarse step of the kinematic close;
+    arm_base_m: (3,) world position of the (virtual) arm's shoulder; reach_m: farthest the arm
+    reaches from it; wrist_offset_m: where the reach is measured: this far behind the palm centre
+    along the approach axis (0 = at the palm; the BarrettHand's wrist flange is 76 mm behind the palm
+    surface), so an approach whose start pose the arm cannot reach is discarded_reach (the paper's
+    "obviously out of reach"); gap_m: space left between hand and object after the approach;
+    march_step_m: coarse step of the approach search; breakaway: the TorqueSwitch is on (False: each
+    finger's distal joint keeps the fixed 1:3 relation to its proximal joint at any force, the
+    paper's controller model); breakaway_force_n: proximal-link contact force at which the
+    TorqueSwitch releases the distal link; close_step_rad: coarse step of the kinematic close;
     contact_tolerance_m: in the kinematic close, hand and object surfaces closer than this count as
     touching (GraspIt!'s contact threshold; larger than gap_m so that the palm, which the approach
-    stopped just before the object, counts as a contact as it does after GraspIt!'s approach).
+    stopped just before the object, counts as a contact as it does after GraspIt!'s approach);
+    object_scale: (3,) factors on the grasp target's geometry along its x, y, z (its mass kept;
+    `pbd_grasp.sim.scene.scale_body`: any factors for boxes, uniform ones for other shapes), for
+    studies of an object's unknown dimensions.
     """
 
     arm_base_m: tuple[float, float, float] = limits.ARM_BASE_M
     reach_m: float = limits.REACH_M
+    wrist_offset_m: float = 0.0
     gap_m: float = 0.0005
     march_step_m: float = 0.004
+    breakaway: bool = True
     breakaway_force_n: float = 3.0
     close_step_rad: float = 0.035
     contact_tolerance_m: float = 0.001
+    object_scale: tuple[float, float, float] = scene.NO_SCALE
+
+    def __post_init__(self) -> None:
+        limits.bounded("wrist_offset_m", self.wrist_offset_m, 0.0, limits.MAX_REACH_M)
+        limits.positive("reach_m", self.reach_m, limits.MAX_REACH_M)
+        limits.positive("breakaway_force_n", self.breakaway_force_n, limits.MAX_BREAKAWAY_FORCE_N)
+
+    @property
+    def breakaway_limit_n(self) -> float:
+        """The proximal-link force that breaks away [N]: breakaway_force_n, infinite when off."""
+        return self.breakaway_force_n if self.breakaway else math.inf
 
 
 class HandSimulator:
@@ -98,7 +120,7 @@ class HandSimulator:
         self.target = self.validate(objects, variant, target)
         self.variant = variant
         self.names = names
-        m = self.model = scene.build_model(names, variant, self.target)
+        m = self.model = scene.build_model(names, variant, self.target, self.params.object_scale)
         d = self.data = mujoco.MjData(m)
         self._index()
         for o in objects:
@@ -150,6 +172,7 @@ class HandSimulator:
         self._prox_limit = m.jnt_range[jid[1], 1]
         self._dist_limit = m.jnt_range[jid[2], 1]
         self._broken = [False, False, False]
+        self._break_limit = self.params.breakaway_limit_n
         # Views into MjData, cached: attribute access costs ~0.3 us each in the 1 kHz loop.
         d = self.data
         self._qpos, self._qvel, self._sens, self._ctrl_view = d.qpos, d.qvel, d.sensordata, d.ctrl
@@ -180,7 +203,7 @@ class HandSimulator:
         """Put an object (at rest, upright) at a new pose on the table (the teacher moves it)."""
         body = self._require(name)
         scene.validate_scene((name,), (pose,), self.variant, None)
-        pos, quat = scene.table_to_world(pose, name, self.variant)
+        pos, quat = scene.table_to_world(pose, name, self.variant, self._height_scale(name))
         m, d = self.model, self.data
         jnt = m.body_jntadr[body]
         if jnt >= 0:
@@ -205,8 +228,12 @@ class HandSimulator:
         d.qpos[self._dist_q] = dist
 
     def _object_frame(self, pose: TablePose) -> tuple[np.ndarray, np.ndarray]:
-        pos, _ = scene.table_to_world(pose, self.target, self.variant)
+        pos, _ = scene.table_to_world(pose, self.target, self.variant, self._height_scale(self.target))
         return pos, rot_z(pose.phi)
+
+    def _height_scale(self, name: str) -> float:
+        """The z factor of `name`'s geometry (object_scale applies to the grasp target only)."""
+        return float(self.params.object_scale[2]) if name == self.target else 1.0
 
     def _touching(self) -> np.ndarray:
         """(ncon,) bool: contacts between a hand geom and any object (needs mj_collision)."""
@@ -219,8 +246,17 @@ class HandSimulator:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
 
+    def arm_distance_m(self, approach: Approach, believed_pose: TablePose | None = None) -> float:
+        """Distance [m] from the arm's shoulder to where its reach is measured (wrist_offset_m behind
+        the palm) when the palm starts on `approach` (planned for `believed_pose`, default the true
+        pose); more than reach_m is out of reach. Pure geometry: the scene is not changed."""
+        centre, obj_rot = self._object_frame(believed_pose or self.object_pose(self.target))
+        u, _ = approach_frame(approach, obj_rot)
+        wrist = centre + (approach.standoff + self.params.wrist_offset_m) * u
+        return float(np.linalg.norm(wrist - np.asarray(self.params.arm_base_m)))
+
     def place_hand(self, approach: Approach, preshape_rad: np.ndarray,
-                   believed_pose: TablePose | None = None) -> str:
+                   believed_pose: TablePose | None = None, fixed_hand: bool = False) -> str:
         """Put the hand on an approach of the target and move it along the approach until just before
         contact with an object.
 
@@ -228,14 +264,32 @@ class HandSimulator:
             approach: in the target's frame, computed from `believed_pose` if given (pose-estimation
                 errors enter here), else from the true pose.
             preshape_rad: (4,) spread, f1, f2, f3 proximal angles [rad] (distal = proximal / 3).
+            fixed_hand: the hand is placed once for the believed pose and not moved again: the
+                approach stops where it would touch the target standing at `believed_pose`, and the
+                target then stands at its true pose (paper Fig. 10: the hand placed for the nominal
+                bottle, the bottle moved on a grid). False: the approach stops at the target as it is.
         Returns:
-            PLACED; DISCARDED_REACH when the start is beyond the arm's reach or inside an object;
+            PLACED; DISCARDED_REACH when the start is beyond the arm's reach (`arm_distance_m`) or
+            inside an object, or (fixed_hand) the target at its true pose is inside the hand;
             DISCARDED_TABLE when the start is below the table top (the approach comes through the
             table) or the hand touches the table at the start or on the way.
         """
         limits.approach(approach)
         if believed_pose is not None:
             limits.table_pose("believed pose", believed_pose)
+        if fixed_hand and believed_pose is not None:
+            true_pose = self.object_pose(self.target)
+            self.move_object(self.target, believed_pose)
+            try:
+                placed = self.place_hand(approach, preshape_rad)
+            finally:
+                self.move_object(self.target, true_pose)
+            self._collide()
+            if placed == PLACED and self._touching().any():
+                placed = self._discard(DISCARDED_REACH, "the object at its true pose is inside the hand "
+                                                        "placed for its believed pose")
+            mujoco.mj_forward(self.model, self.data)
+            return placed
         pre = self._check_preshape(preshape_rad)
         self.placement_message = ""
         centre, obj_rot = self._object_frame(believed_pose or self.object_pose(self.target))
@@ -247,14 +301,14 @@ class HandSimulator:
         self._release_breakaway()
         d.mocap_quat[0] = mat_to_quat(palm_rot)
         start = centre + approach.standoff * u
-        beyond_reach = np.linalg.norm(start - np.asarray(self.params.arm_base_m)) > self.params.reach_m
+        distance = self.arm_distance_m(approach, believed_pose)
+        beyond_reach = distance > self.params.reach_m
         if beyond_reach or start[2] < scene.TABLE_TOP_Z:
             d.mocap_pos[0] = start
             mujoco.mj_forward(self.model, d)
             if beyond_reach:
-                distance = np.linalg.norm(start - np.asarray(self.params.arm_base_m))
-                return self._discard(DISCARDED_REACH, f"the start is {distance:.3f} m from the arm's shoulder, "
-                                                      f"beyond its reach of {self.params.reach_m} m")
+                return self._discard(DISCARDED_REACH, f"the arm would need to reach {distance:.3f} m from its "
+                                                      f"shoulder, beyond its reach of {self.params.reach_m} m")
             return self._discard(DISCARDED_TABLE, f"the start is {scene.TABLE_TOP_Z - start[2]:.3f} m below "
                                                   "the table top (the approach comes through the table)")
 
@@ -363,7 +417,7 @@ class HandSimulator:
         if self.diverged:
             return self.state()
         d = self.data
-        touch, limit = self._prox_touch, self.params.breakaway_force_n
+        touch, limit = self._prox_touch, self._break_limit
         if self._any_broken or touch[0] > limit or touch[1] > limit or touch[2] > limit:
             self._switch_torque(torque_nm)
         else:  # fast path: all fingers coupled, motors on the proximal joints
@@ -385,7 +439,7 @@ class HandSimulator:
         ~0.1 us each, and this runs every tick while a finger is broken away.
         """
         d, qpos = self.data, self._qpos
-        limit = self.params.breakaway_force_n
+        limit = self._break_limit
         taus = tau.tolist() if type(tau) is np.ndarray else [float(v) for v in tau]
         touch = self._prox_touch.tolist()
         broken = self._broken
@@ -451,7 +505,8 @@ class HandSimulator:
 
     def kinematic_close(self, preshape_rad: np.ndarray) -> GraspOutcome:
         """GraspIt!'s auto-grasp: from the current hand pose, close every finger until its links touch
-        something (the object stays fixed); a blocked proximal link lets the distal link close on.
+        something (the object stays fixed); a blocked proximal link lets the distal link close on
+        (with SimParams.breakaway off the whole finger stops there).
         Surfaces within contact_tolerance_m count as touching: the hand is moved that far forward
         along its approach for the close and the evaluation, and back afterwards. Returns the quality
         of the final contacts (contact forces are not meaningful here)."""
@@ -500,6 +555,8 @@ class HandSimulator:
         while True:
             prox_moving &= ~hit_p & ~hit_d & (prox < self._prox_limit)
             dist_moving &= ~hit_d & (dist < self._dist_limit)
+            if not self.params.breakaway:  # the fixed 1:3 relation: the distal stops with its proximal
+                dist_moving &= prox_moving
             if not dist_moving.any():
                 break
             base_p, base_d = prox.copy(), dist.copy()
@@ -551,14 +608,19 @@ class HandSimulator:
         pose[:3, 3] = self.data.cam_xpos[cam]
         return {"K": k, "width": width, "height": height, "world_from_camera": pose}
 
-    def snapshot_png(self, path, width: int = 640, height: int = 480) -> None:
-        """Write a PNG of the hand and target from the side (like the paper's Fig. 6)."""
-        import cv2
-
+    def snapshot(self, width: int = 640, height: int = 480) -> np.ndarray:
+        """(height, width, 3) uint8 RGB image of the hand and target from the side (like the paper's
+        Fig. 6)."""
         cam = mujoco.MjvCamera()
         cam.lookat[:] = self.data.xpos[self._target_body]
         cam.distance, cam.azimuth, cam.elevation = 0.55, -60.0, -25.0
         renderer = self._renderer(width, height)
         renderer.update_scene(self.data, camera=cam)
-        if not cv2.imwrite(str(path), cv2.cvtColor(renderer.render(), cv2.COLOR_RGB2BGR)):
+        return renderer.render()
+
+    def snapshot_png(self, path, width: int = 640, height: int = 480) -> None:
+        """Write `snapshot` as a PNG file."""
+        import cv2
+
+        if not cv2.imwrite(str(path), cv2.cvtColor(self.snapshot(width, height), cv2.COLOR_RGB2BGR)):
             raise OSError(f"could not write {path}")
