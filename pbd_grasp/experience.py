@@ -65,6 +65,7 @@ CREATE TABLE IF NOT EXISTS attempts (
     n_contacts INTEGER NOT NULL,
     sim_time_s REAL NOT NULL, wall_time_s REAL NOT NULL,
     seed INTEGER NOT NULL,
+    sim_params TEXT NOT NULL DEFAULT '',  -- JSON of the simulator settings that differ from the defaults
     code_version TEXT NOT NULL,
     message TEXT NOT NULL DEFAULT '',
     created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
@@ -79,7 +80,7 @@ COLUMNS = ("job_key", "attempt", "purpose", "source_id", "object", "variant", "g
            "mode", "theta_rad", "phi_rad", "psi_rad", "standoff_m", "retraction_m", "object_x_m",
            "object_y_m", "object_phi_rad", "error_x_m", "error_y_m", "error_phi_rad", "outcome",
            "epsilon_l1", "volume_l1", "quality", "grasp_force_n", "final_q_rad", "contacts",
-           "n_contacts", "sim_time_s", "wall_time_s", "seed", "code_version", "message")
+           "n_contacts", "sim_time_s", "wall_time_s", "seed", "sim_params", "code_version", "message")
 _INSERT = (f"INSERT OR REPLACE INTO attempts ({', '.join(COLUMNS)}) "
            f"VALUES ({', '.join('?' * len(COLUMNS))})")
 
@@ -106,7 +107,18 @@ def connect(db_path: str | os.PathLike) -> sqlite3.Connection:
     conn.execute("PRAGMA journal_mode=WAL")
     conn.execute("PRAGMA synchronous=NORMAL")
     conn.executescript(SCHEMA)
+    if "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}:
+        with conn:  # a database made before the column existed: its rows ran on the defaults
+            conn.execute("ALTER TABLE attempts ADD COLUMN sim_params TEXT NOT NULL DEFAULT ''")
     return conn
+
+
+def sim_params_text(overrides) -> str:
+    """The sim_params column of a job's simulator overrides ((name, value) pairs of
+    pbd_grasp.sim.SimParams fields): sorted JSON, '' for none (the defaults)."""
+    pairs = dict(overrides)
+    return json.dumps({k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(pairs.items())}) \
+        if pairs else ""
 
 
 def outcome_row(outcome: GraspOutcome, strategy: str) -> dict:
@@ -194,17 +206,29 @@ def outcome_counts(conn: sqlite3.Connection, job_keys: Iterable[str] | None = No
 
 def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
                   variant: str | None = None, mode: str | None = None,
-                  robust: bool = False) -> dict | None:
+                  robust: bool = False, sim_params: str = "") -> dict | None:
     """The approach of the best learned force-closure grasp of `object_name` with `barrett_grasp`.
 
     Ranking by quality (epsilon_l1 for power, volume_l1 for precision grasps); with robust=True by
-    quality x robustness among the rows that have position-error trials (robustness = their
-    force-closure rate), falling back to quality when no row has trials yet. `variant` and `mode`
-    restrict the learned rows (None = any). Returns None when no such grasp was learned (or the file
-    does not exist), else a dict with theta, phi, psi [rad], standoff, retraction [m], quality,
-    quality_measure, robustness (None without trials), score, ranking ('quality' or
-    'quality_x_robustness'), variant, mode, outcome and source_id (the row id).
+    quality x robustness among the rows that have position-error trials (robustness = the
+    force-closure rate of that row's trials in its own mode and simulator settings), falling back to
+    quality when no row has trials yet. `variant` and `mode` restrict the learned rows (None = any);
+    `sim_params` selects the simulator settings they were learned with ('' = the defaults). Returns
+    None when no such grasp was learned (or the file does not exist), else a dict with theta, phi,
+    psi [rad], standoff, retraction [m], quality, quality_measure, robustness (None without trials),
+    trials (their count), score, ranking ('quality' or 'quality_x_robustness'), variant, mode,
+    outcome, sim_params and source_id (the row id).
     """
+    found = ranked_approaches(db_path, object_name, barrett_grasp, variant, mode, 1, robust, sim_params)
+    return found[0] if found else None
+
+
+def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
+                      variant: str | None = None, mode: str | None = None, count: int = 1,
+                      robust: bool = False, sim_params: str = "") -> list[dict]:
+    """The `count` best learned force-closure approaches, best first, ranked as `best_approach`
+    ranks them (each a dict like its result); with robust=True only rows with trials are ranked by
+    quality x robustness, and the list is by quality when no row has trials yet. [] when none."""
     if object_name not in OBJECTS:
         raise ValueError(f"unknown object {object_name!r}; expected one of {OBJECTS}")
     if barrett_grasp not in BARRETT_GRASPS:
@@ -213,38 +237,46 @@ def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: s
         raise ValueError(f"unknown variant {variant!r}; expected one of {VARIANTS} or None")
     if mode is not None and mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; expected one of {MODES} or None")
+    if isinstance(count, bool) or int(count) != count or count < 1:
+        raise ValueError(f"count must be a whole number >= 1, got {count!r}")
     if not Path(db_path).is_file():
-        return None
+        return []
     conn = connect(db_path)
     try:
-        where = "a.purpose = ? AND a.object = ? AND a.grasp = ? AND a.outcome = ?"
-        params: list = [LEARN, object_name, barrett_grasp, FORCE_CLOSURE]
+        where = "a.purpose = ? AND a.object = ? AND a.grasp = ? AND a.outcome = ? AND a.sim_params = ?"
+        params: list = [LEARN, object_name, barrett_grasp, FORCE_CLOSURE, sim_params]
         for col, val in (("variant", variant), ("mode", mode)):
             if val is not None:
                 where += f" AND a.{col} = ?"
                 params.append(val)
-        robustness = (f"(SELECT AVG(t.outcome = '{FORCE_CLOSURE}') FROM attempts t "
-                      f"WHERE t.source_id = a.id AND t.purpose = '{POSITION_ERROR}')")
-        sql = f"SELECT a.*, {robustness} AS robustness FROM attempts a WHERE {where}"
-        row, ranking = None, "quality"
+        trials = (f"FROM attempts t WHERE t.source_id = a.id AND t.purpose = '{POSITION_ERROR}' "
+                  "AND t.mode = a.mode AND t.sim_params = a.sim_params")
+        robustness = f"(SELECT AVG(t.outcome = '{FORCE_CLOSURE}') {trials})"
+        sql = (f"SELECT a.*, {robustness} AS robustness, (SELECT COUNT(*) {trials}) AS trials "
+               f"FROM attempts a WHERE {where}")
+        rows, ranking = [], "quality"
         if robust:
-            row = conn.execute(sql + f" AND {robustness} IS NOT NULL "
-                               "ORDER BY a.quality * robustness DESC, a.id LIMIT 1", params).fetchone()
-            ranking = "quality_x_robustness" if row is not None else "quality"
-        if row is None:
-            row = conn.execute(sql + " ORDER BY a.quality DESC, a.id LIMIT 1", params).fetchone()
+            rows = conn.execute(sql + f" AND {robustness} IS NOT NULL "
+                                "ORDER BY a.quality * robustness DESC, a.id LIMIT ?", params + [count]).fetchall()
+            ranking = "quality_x_robustness" if rows else "quality"
+        if not rows:
+            rows = conn.execute(sql + " ORDER BY a.quality DESC, a.id LIMIT ?", params + [count]).fetchall()
     finally:
         conn.close()
-    if row is None:
-        return None
+    return [_approach_of(row, ranking) for row in rows]
+
+
+def _approach_of(row: sqlite3.Row, ranking: str) -> dict:
+    """The dict `best_approach` returns for one learned row (with its robustness and trial count)."""
     rob = row["robustness"]
     return {"theta": row["theta_rad"], "phi": row["phi_rad"], "psi": row["psi_rad"],
             "standoff": row["standoff_m"], "retraction": row["retraction_m"],
             "quality": row["quality"],
             "quality_measure": "volume_l1" if row["strategy"] == PRECISION else "epsilon_l1",
-            "robustness": rob, "score": row["quality"] * (rob if ranking != "quality" else 1.0),
+            "robustness": rob, "trials": row["trials"],
+            "score": row["quality"] * (rob if ranking != "quality" else 1.0),
             "ranking": ranking, "variant": row["variant"], "mode": row["mode"],
-            "outcome": row["outcome"], "source_id": row["id"]}
+            "outcome": row["outcome"], "sim_params": row["sim_params"], "source_id": row["id"]}
 
 
 @lru_cache(maxsize=1)

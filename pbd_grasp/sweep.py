@@ -64,7 +64,12 @@ class GraspJob:
     each attempt (one database row each; () = one attempt without retraction); object_pose: true
     pose on the table; error: believed pose minus true pose (x [m], y [m], phi [rad]), the pose error
     the hand plans with; purpose: 'learn' or an experiment name; source_id: the learned row an
-    experiment re-runs; seed: the job's own random seed.
+    experiment re-runs; seed: the job's own random seed; sim: overrides of the simulator's
+    settings, (name, value) pairs of pbd_grasp.sim.SimParams fields (() = the defaults; stored as
+    the rows' sim_params); fixed_hand: the hand is placed for the believed pose and does not
+    re-approach the object where it stands (HandSimulator.place_hand; paper Fig. 10). sim and
+    fixed_hand enter the key only when set, so the keys of jobs without them stay those of databases
+    made before the two existed.
     """
 
     object_name: str
@@ -79,6 +84,8 @@ class GraspJob:
     source_id: int | None = None
     seed: int = 0
     early_stop: bool = False
+    sim: tuple = ()
+    fixed_hand: bool = False
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -89,7 +96,9 @@ class GraspJob:
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
         object.__setattr__(self, "retractions_m", retractions)
-        identity = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name != "key"]
+        object.__setattr__(self, "sim", sim_overrides(self.sim))
+        identity = [(f.name, getattr(self, f.name)) for f in fields(self)
+                    if f.name != "key" and not (f.name in ("sim", "fixed_hand") and not getattr(self, f.name))]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
         object.__setattr__(self, "key", digest)
 
@@ -101,16 +110,33 @@ class GraspJob:
         return TablePose(p.x + e.x, p.y + e.y, p.phi + e.phi)
 
 
-@lru_cache(maxsize=2)
-def _simulator(object_name: str, variant: str):
-    """One simulator per (object, variant) and process, reused (reset) by every job there."""
-    from pbd_grasp.sim.simulator import HandSimulator
+def sim_overrides(pairs) -> tuple:
+    """SimParams overrides as a sorted tuple of (name, value) pairs (lists made tuples), checked by
+    building the SimParams: ValueError naming an unknown field or a bad value."""
+    if not pairs:
+        return ()
+    from pbd_grasp.sim.simulator import SimParams
 
-    return HandSimulator([ObjectPlacement(object_name, TablePose(0.0, 0.0))], variant, object_name)
+    items = tuple(sorted((str(k), tuple(v) if isinstance(v, list) else v) for k, v in dict(pairs).items()))
+    known = {f.name for f in fields(SimParams)}
+    unknown = [k for k, _ in items if k not in known]
+    if unknown:
+        raise ValueError(f"unknown simulator setting(s) {unknown}; SimParams has {sorted(known)}")
+    SimParams(**dict(items))
+    return items
+
+
+@lru_cache(maxsize=4)
+def _simulator(object_name: str, variant: str, sim: tuple = ()):
+    """One simulator per (object, variant, settings) and process, reused (reset) by every job there."""
+    from pbd_grasp.sim.simulator import HandSimulator, SimParams
+
+    return HandSimulator([ObjectPlacement(object_name, TablePose(0.0, 0.0))], variant, object_name,
+                         params=SimParams(**dict(sim)))
 
 
 @lru_cache(maxsize=1)
-def _controller():
+def process_controller():
     """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
     episode by pbd_grasp.execution)."""
     from pbd_grasp.control import ControllerParams, HybridController
@@ -125,7 +151,8 @@ def _dynamic(sim, job: GraspJob, retraction_m: float) -> GraspOutcome:
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
     rules = EarlyStop() if job.early_stop else None
-    return run_episode(sim, plan.with_retraction(retraction_m), controller=_controller(), early_stop=rules)[0]
+    return run_episode(sim, plan.with_retraction(retraction_m), controller=process_controller(), early_stop=rules,
+                       fixed_hand=job.fixed_hand)[0]
 
 
 def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
@@ -134,7 +161,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
     Kinematic jobs place the hand once and then, per attempt, retract it further (to the attempt's
     total retraction) and close the fingers from the preshape again; dynamic attempts each run a
     whole episode from a fresh scene."""
-    sim = _simulator(job.object_name, job.variant)
+    sim = _simulator(job.object_name, job.variant, job.sim)
     scene = [ObjectPlacement(job.object_name, job.object_pose)]
     results = []
     if job.mode == DYNAMIC:
@@ -144,7 +171,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
         return results
     start = time.perf_counter()
     sim.reset(scene, job.variant, job.object_name)
-    placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose())
+    placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose(), job.fixed_hand)
     if placed != PLACED:
         wall = time.perf_counter() - start
         return [(r, GraspOutcome(outcome=placed, wall_time_s=wall))
@@ -180,7 +207,7 @@ def run_job(job: GraspJob) -> list[dict]:
                "theta_rad": a.theta, "phi_rad": a.phi, "psi_rad": a.psi, "standoff_m": a.standoff,
                "retraction_m": retraction_m, "object_x_m": p.x, "object_y_m": p.y,
                "object_phi_rad": p.phi, "error_x_m": e.x, "error_y_m": e.y, "error_phi_rad": e.phi,
-               "seed": job.seed}
+               "seed": job.seed, "sim_params": experience.sim_params_text(job.sim)}
         row.update(experience.outcome_row(outcome, s.strategy))
         rows.append(row)
     return rows
@@ -299,15 +326,17 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
 
 def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
                approaches: Iterable[Approach], settings: dict,
-               mapping_path: str | Path | None = None, early_stop: bool = False) -> list[GraspJob]:
+               mapping_path: str | Path | None = None, early_stop: bool = False,
+               sim: tuple = ()) -> list[GraspJob]:
     """The learning jobs of one (object, variant, Barrett grasp, mode): one job per approach.
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
-    another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used)."""
+    another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used);
+    sim: simulator overrides (GraspJob.sim)."""
     scheme = barrett_scheme(grasp, mapping_path)
     retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
     return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
                      seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a),
-                     early_stop=early_stop and mode == DYNAMIC)
+                     early_stop=early_stop and mode == DYNAMIC, sim=sim)
             for a in approaches]

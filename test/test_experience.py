@@ -16,7 +16,8 @@ def row(key, theta, outcome, eps=0.0, vol=0.0, strategy="power", grasp="wrap", p
          "object": "rice_box", "variant": variant, "grasp": grasp, "strategy": strategy,
          "mode": mode, "theta_rad": theta, "phi_rad": 0.5, "psi_rad": 0.25, "standoff_m": 0.25,
          "retraction_m": 0.0, "object_x_m": 0.0, "object_y_m": 0.0, "object_phi_rad": 0.0,
-         "error_x_m": 0.0, "error_y_m": 0.0, "error_phi_rad": 0.0, "seed": 1, "code_version": "t"}
+         "error_x_m": 0.0, "error_y_m": 0.0, "error_phi_rad": 0.0, "seed": 1, "sim_params": "",
+         "code_version": "t"}
     contacts = Contacts(np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)), np.full(2, 1.0), ("a", "b"),
                         np.array([1.0, 2.0]))
     r.update(X.outcome_row(GraspOutcome(outcome, epsilon_l1=eps, volume_l1=vol,
