@@ -137,3 +137,37 @@ def test_default_path_honours_the_environment(tmp_path, monkeypatch):
     monkeypatch.delenv("PBD_GRASP_EXPERIENCE_DB")
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
     assert X.default_db_path() == tmp_path / "pbd_grasp" / "experience.sqlite"
+
+
+def test_ranked_approaches_lists_the_top_n_and_robustness_counts_own_mode_and_settings_only(db):
+    path, ids = db
+    assert [b["source_id"] for b in X.ranked_approaches(path, "rice_box", "wrap", "primitive", count=5)] == ids[:2]
+    assert [b["source_id"] for b in X.ranked_approaches(path, "rice_box", "wrap", count=1)] == [ids[4]]
+    conn = X.connect(path)
+    # Row a fails every dynamic trial but survives its kinematic ones and those of another simulator: only
+    # trials in its own mode and settings count.
+    trials = [row(f"k{i}", 0.1, FORCE_CLOSURE, purpose=X.POSITION_ERROR, source_id=ids[0]) for i in range(3)]
+    trials += [row(f"d{i}", 0.1, FAILED, purpose=X.POSITION_ERROR, source_id=ids[0], mode="dynamic")
+               for i in range(3)]
+    other = row("s", 0.1, FAILED, purpose=X.POSITION_ERROR, source_id=ids[1])
+    other["sim_params"] = X.sim_params_text((("breakaway", False),))
+    X.insert_rows(conn, trials + [other])
+    conn.close()
+    best = X.best_approach(path, "rice_box", "wrap", "primitive", robust=True)
+    assert (best["source_id"], best["robustness"], best["trials"]) == (ids[0], 1.0, 3)
+    # Rows learned with other simulator settings are their own experience.
+    assert X.best_approach(path, "rice_box", "wrap", sim_params='{"breakaway": false}') is None
+    with pytest.raises(ValueError, match="count"):
+        X.ranked_approaches(path, "rice_box", "wrap", count=0)
+
+
+def test_a_database_made_before_sim_params_is_migrated(tmp_path):
+    path = tmp_path / "old.sqlite"
+    with sqlite3.connect(path) as conn:
+        conn.executescript(X.SCHEMA.replace("    sim_params TEXT NOT NULL DEFAULT '',  -- JSON of the simulator "
+                                            "settings that differ from the defaults\n", ""))
+        assert "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}
+    conn = X.connect(path)
+    X.insert_rows(conn, [row("a", 0.1, FORCE_CLOSURE, eps=0.3)])
+    conn.close()
+    assert X.best_approach(path, "rice_box", "wrap")["sim_params"] == ""
