@@ -1,12 +1,17 @@
-"""The evaluate experiments: their rules (tolerance, grid, cases) and one small real run end to end
-(MuJoCo + hybrid controller in spawn workers, SQLite, CSV/PNG/markdown outputs)."""
+"""The evaluate experiments: their rules (tolerance, grid, cases), each protocol checked on a small grid
+(the Fig. 10 hand pose, the Fig. 9 set and its robust choice, the reach rule) and `evaluate all` end to
+end on a tiny grid (MuJoCo + hybrid controller in spawn workers, SQLite, CSV/PNG/markdown, the report)."""
+import argparse
 import csv
+import shutil
 import sqlite3
 
 import pytest
 
+from pbd_grasp import experience
 from pbd_grasp.cli import main
-from pbd_grasp.experiments import bottle_grid, common, position, rotation
+from pbd_grasp.experiments import bottle_grid, common, counts, position, rotation
+from pbd_grasp.vocabulary import DISCARDED_REACH, FORCE_CLOSURE, PLACED
 
 
 def test_rotation_tolerance_is_the_largest_error_survived_on_both_sides():
@@ -48,16 +53,153 @@ def test_bottle_grid_writes_csv_png_and_markdown_from_the_database(tmp_path, cap
     assert code == 0
     with open(tmp_path / "bottle_grid_kinematic.csv") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 9 and {(float(r["x_mm"]), float(r["y_mm"])) for r in rows} == {
-        (x, y) for x in (-20.0, 0.0, 20.0) for y in (-20.0, 0.0, 20.0)}
+    # The paper's protocol: the grid in front of the palm only (y >= 0), the hand placed once.
+    assert len(rows) == 6 and {(float(r["x_mm"]), float(r["y_mm"])) for r in rows} == {
+        (x, y) for x in (-20.0, 0.0, 20.0) for y in (0.0, 20.0)}
     with sqlite3.connect(db) as conn:
-        stored = sorted(conn.execute("SELECT outcome FROM attempts WHERE purpose = 'bottle_grid'"))
+        stored = sorted(conn.execute("SELECT outcome FROM attempts WHERE purpose = 'bottle_grid_fixed_hand'"))
     assert sorted((r["outcome"],) for r in rows) == stored
     md = (tmp_path / "bottle_grid_kinematic.md").read_text()
-    assert "Paper (Fig. 10" in md and "| y = 20 |" in md
+    assert "Paper (Fig. 10" in md and "| y = 20 |" in md and "placed once" in md
     assert (tmp_path / "bottle_grid_kinematic.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # Bottle errors are the negated displacement: the hand plans for the nominal position.
     with sqlite3.connect(db) as conn:
         offsets = conn.execute("SELECT object_x_m + error_x_m, object_y_m + error_y_m "
                                "FROM attempts").fetchall()
     assert all(abs(x) < 1e-12 and abs(y) < 1e-12 for x, y in offsets)
+    # The earlier variant stays available, labelled: the hand re-approaches, the grid spans y < 0 too.
+    assert main(["evaluate", "bottle-grid", "--db", str(db), "--out", str(tmp_path), "--half-extent-mm", "20",
+                 "--no-progress", "--mode", "kinematic", "--hand", "reapproach"]) == 0
+    assert "re-approaches" in (tmp_path / "bottle_grid_kinematic_reapproach.md").read_text()
+    assert len(read_csv(tmp_path / "bottle_grid_kinematic_reapproach.csv")) == 9
+
+
+def parsed(module, *argv):
+    """The experiment's own command line parsed (what `pbd-grasp evaluate <name>` hands to run)."""
+    parser = argparse.ArgumentParser()
+    module.add_arguments(parser)
+    return parser.parse_args([str(a) for a in argv])
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_the_fig10_hand_pose_is_the_same_in_every_cell(tmp_path):
+    from pbd_grasp.sim import HandSimulator
+    from pbd_grasp.vocabulary import ObjectPlacement
+
+    ctx = common.Context(parsed(bottle_grid, "--db", tmp_path / "e.sqlite", "--out", tmp_path))
+
+    def palms(hand):
+        xs, ys, cells, jobs = bottle_grid.grid_jobs(ctx, "dynamic", "detailed", 20.0, 40.0, hand)
+        out = []
+        for job in jobs:
+            sim = HandSimulator([ObjectPlacement("bottle", job.object_pose)], "detailed")
+            placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose(), job.fixed_hand)
+            out.append((placed, *(tuple(v) for v in sim.palm_pose())))
+        return cells, out
+
+    cells, fixed = palms(bottle_grid.FIXED)
+    assert len(cells) == 5 * 3 and min(y for _, y in cells) == 0.0  # no cell puts the bottle in the palm
+    assert len({(pos, quat) for _, pos, quat in fixed}) == 1
+    # Cells close to the palm and far to the side would put the bottle into the open fingers: refused.
+    assert PLACED in {p for p, _, _ in fixed} and {p for p, _, _ in fixed} <= {PLACED, DISCARDED_REACH}
+    _, moving = palms(bottle_grid.REAPPROACH)
+    assert len({pos for _, pos, _ in moving}) > 1  # the other variant follows the bottle
+
+
+def test_fig9_protocol_runs_the_top_n_under_the_same_errors_and_picks_the_best_product(tmp_path):
+    db, out = tmp_path / "e.sqlite", tmp_path / "out"
+    small = ["--db", db, "--out", out, "--grid", 3, 5, 3, "--trials", 2, "--distances-cm", 0, 2, "--no-progress"]
+    assert main(["evaluate", "fig9", "--top", "3", *map(str, small)]) == 0
+    top = experience.ranked_approaches(db, "rice_box", "two_finger_thumb", "detailed", "dynamic", 3)
+    assert len(top) == 3
+    rows = [r for r in read_csv(out / "fig9.csv") if r["rank"] != "0"]
+    for mode in ("dynamic", "kinematic"):
+        assert sorted({(int(r["rank"]), int(r["source_id"])) for r in rows if r["mode"] == mode}) == [
+            (i + 1, b["source_id"]) for i, b in enumerate(top)]
+    with sqlite3.connect(db) as conn:
+        trials = conn.execute("SELECT source_id, mode, error_x_m, error_y_m, outcome, purpose FROM attempts "
+                              "WHERE purpose != 'learn'").fetchall()
+    errors = {}
+    for source, mode, ex, ey, _, _ in trials:
+        errors.setdefault((source, mode), set()).add((round(ex, 12), round(ey, 12)))
+    assert len(set(map(frozenset, errors.values()))) == 1  # every approach, both modes: the same errors
+    # Robust selection: the approach with the best quality x (force-closure rate of its dynamic trials).
+    rate = {b["source_id"]: sum(o == FORCE_CLOSURE for s, m, _, _, o, p in trials
+                                if s == b["source_id"] and m == "dynamic" and p == "position_error") / 4
+            for b in top}
+    product = {b["source_id"]: b["quality"] * rate[b["source_id"]] for b in top}
+    robust = experience.best_approach(db, "rice_box", "two_finger_thumb", "detailed", "dynamic", robust=True)
+    assert robust["source_id"] == max(product, key=product.get) and robust["ranking"] == "quality_x_robustness"
+    assert robust["score"] == pytest.approx(max(product.values()))
+    # `evaluate position --mode dynamic` takes that approach and re-uses its trials (nothing runs again).
+    before = len(experience.done_job_keys(experience.connect(db)))
+    assert main(["evaluate", "position", "--mode", "dynamic", *map(str, small)]) == 0
+    picked = read_csv(out / "position_dynamic.csv")
+    assert {int(r["source_id"]) for r in picked} == {robust["source_id"]}
+    assert {r["ranking"] for r in picked} == {"quality_x_robustness"}
+    assert len(experience.done_job_keys(experience.connect(db))) == before
+    md = (out / "fig9.md").read_text()
+    assert "significantly better" in md and "Wilcoxon" in md and "quality x robustness pick" in md
+
+
+def test_the_reach_rule_applied_to_a_sweep_equals_the_simulators_reach_check(tmp_path):
+    ctx = common.Context(parsed(counts, "--db", tmp_path / "e.sqlite", "--out", tmp_path, "--grid", 3, 9, 2,
+                                "--no-progress"))
+    plain = ctx.learn_jobs(counts.OBJECT, counts.GRASP, counts.VARIANT, "kinematic")
+    reach = ctx.learn_jobs(counts.OBJECT, counts.GRASP, counts.VARIANT, "kinematic", tuple(counts.REACH_MODEL.items()))
+    plain_rows, reach_rows = ctx.run(plain, "plain"), ctx.run(reach, "reach")
+    filtered = counts.with_reach(plain, plain_rows, counts.arm_distances(plain), counts.REACH_MODEL["reach_m"])
+    simulated = counts.outcomes_of(reach, reach_rows)
+    assert filtered == simulated and "discarded_reach" in simulated
+    t = counts.tally(simulated)
+    assert t["approaches"] == 3 * 9 * 2 * 6 and t["discarded"] + t["run"] == t["approaches"]
+
+
+def test_the_steps_of_evaluate_all_pass_their_options_on(tmp_path):
+    from pbd_grasp.experiments import all as everything
+
+    args = parsed(everything, "--db", tmp_path / "e.sqlite", "--out", tmp_path, "--grid", 3, 5, 3, "--top", 7,
+                  "--trials", 4, "--no-ablations", "--no-graph")
+    plan = everything.steps(args)
+    assert len(plan) == 11 and len({s.name for s in plan}) == 11
+    for step in plan:
+        module, step_args = everything.parse_step(step)
+        assert step_args.out == tmp_path
+        if hasattr(step_args, "grid"):
+            assert step_args.grid == [3, 5, 3] and step_args.db == tmp_path / "e.sqlite"
+        if module.NAME in ("fig9", "breakaway"):
+            assert (step_args.top, step_args.trials) == (7, 4)
+    assert "--top 7" in everything.command_line(args) and "--no-graph" in everything.command_line(args)
+
+
+def test_evaluate_all_on_a_small_grid_writes_the_report(tmp_path):
+    db, out = tmp_path / "e.sqlite", tmp_path / "results"
+    report = tmp_path / "RESULTS.md"
+    code = main(["evaluate", "all", "--db", str(db), "--out", str(out), "--report", str(report), "--grid", "2", "3",
+                 "2", "--top", "2", "--trials", "1", "--fig8-trials", "1", "--training-trials", "1",
+                 "--rotation-max-deg", "1", "--bottle-half-extent-mm", "20", "--ablation", "preshape_0.6",
+                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress"])
+    assert code == 0
+    text = report.read_text()
+    for needle in ("Code version", "MuJoCo", "wall time", "## The paper's numbers beside ours",
+                   "## The paper's claims, checked", "1,035", "Fig. 9", "Fig. 10", "Table 1", "Breakaway",
+                   "recognition", "Wall time and load average per step", "](results/fig6.png)"):
+        assert needle in text, needle
+    keys = {r["key"] for r in read_csv(out / "summary.csv")}
+    assert {"s51.discarded", "s51.reach.discarded", "s51.ablation.preshape_0.6.discarded", "fig9.claim",
+            "fig10.fixed", "fig10.reapproach", "table1.mug.precision_disc", "recognition.grasp",
+            "breakaway.off.fc_share"} <= keys
+    # Resumable: a second run finds every job in the database and adds a column from the first.
+    shutil.copy(out / "summary.csv", tmp_path / "before.csv")
+    jobs = len(experience.done_job_keys(experience.connect(db)))
+    code = main(["evaluate", "all", "--db", str(db), "--out", str(out), "--report", str(report), "--grid", "2", "3",
+                 "2", "--top", "2", "--trials", "1", "--fig8-trials", "1", "--training-trials", "1",
+                 "--rotation-max-deg", "1", "--bottle-half-extent-mm", "20", "--ablation", "preshape_0.6",
+                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress",
+                 "--before", str(tmp_path / "before.csv")])
+    assert code == 0 and len(experience.done_job_keys(experience.connect(db))) == jobs
+    assert "| what | paper | ours | before |" in report.read_text()

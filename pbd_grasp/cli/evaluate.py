@@ -37,5 +37,7 @@ def run(args) -> int:
         print(json.dumps(result))
     else:
         print(result["table"])
-        print(f"wrote {result['csv']}, {result['png']}, {result['markdown']}")
-    return 0
+        print("wrote " + ", ".join(result[k] for k in ("csv", "png", "markdown") if result.get(k)))
+    for failure in result.get("failed", []):  # parts that failed while the rest was written
+        print(f"pbd-grasp evaluate {args.experiment}: failed: {failure}", file=sys.stderr)
+    return 1 if result.get("failed") else 0

@@ -57,28 +57,47 @@ class Context:
         finally:
             conn.close()
 
-    def learn(self, object_name: str, grasp: str, variant: str, mode: str) -> dict | None:
-        """Learn (object, grasp) on `variant` in `mode` over the configured grid (skipping what the
-        database already has) and return `experience.best_approach` of it, None when no approach of
-        the grid reached force closure."""
+    def learn_jobs(self, object_name: str, grasp: str, variant: str, mode: str, sim: tuple = (),
+                   scheme: GraspScheme | None = None, purpose: str = experience.LEARN) -> list[sweep.GraspJob]:
+        """The learning jobs of (object, grasp) on `variant` in `mode` over the configured grid, with
+        simulator overrides `sim` (GraspJob.sim) and, for an ablation, another execution `scheme`
+        and `purpose` (rows that are not 'learn' never count as learned grasps)."""
         s = self.settings
         grid = approaches.spherical_grid(s["n_theta"], s["n_phi"], s["n_psi"],
                                          tuple(s["theta_range_rad"]), float(s["standoff_m"]))
-        jobs = sweep.learn_jobs(object_name, grasp, mode, variant, grid, s, self.mapping)
-        self.run(jobs, f"learn {object_name}/{grasp}/{variant}/{mode}")
-        return experience.best_approach(self.db, object_name, grasp, variant, mode)
+        jobs = sweep.learn_jobs(object_name, grasp, mode, variant, grid, s, self.mapping, sim=sim)
+        if scheme is not None or purpose != experience.LEARN:
+            jobs = [replace(j, scheme=scheme or j.scheme, purpose=purpose) for j in jobs]
+        return jobs
+
+    def learn(self, object_name: str, grasp: str, variant: str, mode: str, sim: tuple = (),
+              robust: bool = False) -> dict | None:
+        """Learn (object, grasp) on `variant` in `mode` over the configured grid (skipping what the
+        database already has) with simulator overrides `sim` and return `experience.best_approach`
+        of it (robust: by quality x robustness once trials exist), None when no approach of the grid
+        reached force closure."""
+        jobs = self.learn_jobs(object_name, grasp, variant, mode, sim)
+        self.run(jobs, f"learn {object_name}/{grasp}/{variant}/{mode}{sim_label(sim)}")
+        return experience.best_approach(self.db, object_name, grasp, variant, mode, robust=robust,
+                                        sim_params=experience.sim_params_text(jobs[0].sim))
 
     def trials(self, best: dict, object_name: str, grasp: str, variant: str, mode: str,
-               errors: list[TablePose], purpose: str, object_pose: TablePose | None = None
-               ) -> list[sweep.GraspJob]:
-        """Jobs re-running the learned `best` approach once per pose error, on `variant`."""
+               errors: list[TablePose], purpose: str, object_pose: TablePose | None = None,
+               sim: tuple = ()) -> list[sweep.GraspJob]:
+        """Jobs re-running the learned `best` approach once per pose error, on `variant`, with
+        simulator overrides `sim`."""
         approach = Approach(best["theta"], best["phi"], best["psi"], best["standoff"])
         pose = object_pose or TablePose(*(float(v) for v in self.settings["object_pose"]))
         retractions = (best["retraction"],) if best["retraction"] > 0 else ()
         base = sweep.GraspJob(object_name, variant, mode, approach, self.scheme(grasp),
-                              retractions, pose, purpose=purpose, source_id=best["source_id"])
+                              retractions, pose, purpose=purpose, source_id=best["source_id"], sim=sim)
         return [replace(base, error=e, seed=sweep.job_seed(self.settings["seed"], purpose, i, e))
                 for i, e in enumerate(errors)]
+
+
+def sim_label(sim: tuple) -> str:
+    """' (name=value, ...)' for simulator overrides, '' for the defaults (progress bars, tables)."""
+    return f" ({', '.join(f'{k}={v}' for k, v in sim)})" if sim else ""
 
 
 NOT_LEARNED = "no force closure learned"
