@@ -227,8 +227,9 @@ def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_gras
                       variant: str | None = None, mode: str | None = None, count: int = 1,
                       robust: bool = False, sim_params: str = "") -> list[dict]:
     """The `count` best learned force-closure approaches, best first, ranked as `best_approach`
-    ranks them (each a dict like its result); with robust=True only rows with trials are ranked by
-    quality x robustness, and the list is by quality when no row has trials yet. [] when none."""
+    ranks them (each a dict like its result), each approach once (its best row); with robust=True only
+    rows with trials are ranked by quality x robustness, and the list is by quality when no row has
+    trials yet. [] when none."""
     if object_name not in OBJECTS:
         raise ValueError(f"unknown object {object_name!r}; expected one of {OBJECTS}")
     if barrett_grasp not in BARRETT_GRASPS:
@@ -256,14 +257,28 @@ def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_gras
                f"FROM attempts a WHERE {where}")
         rows, ranking = [], "quality"
         if robust:
-            rows = conn.execute(sql + f" AND {robustness} IS NOT NULL "
-                                "ORDER BY a.quality * robustness DESC, a.id LIMIT ?", params + [count]).fetchall()
+            rows = _distinct(conn.execute(sql + f" AND {robustness} IS NOT NULL "
+                                          "ORDER BY a.quality * robustness DESC, a.id", params), count)
             ranking = "quality_x_robustness" if rows else "quality"
         if not rows:
-            rows = conn.execute(sql + " ORDER BY a.quality DESC, a.id LIMIT ?", params + [count]).fetchall()
+            rows = _distinct(conn.execute(sql + " ORDER BY a.quality DESC, a.id", params), count)
     finally:
         conn.close()
     return [_approach_of(row, ranking) for row in rows]
+
+
+def _distinct(rows: Iterable[sqlite3.Row], count: int) -> list[sqlite3.Row]:
+    """The first `count` rows with distinct approaches (theta, phi, psi, standoff, retraction): a
+    database may hold the same approach learned twice (e.g. by two code versions)."""
+    seen, out = set(), []
+    for row in rows:
+        key = (row["theta_rad"], row["phi_rad"], row["psi_rad"], row["standoff_m"], row["retraction_m"])
+        if key not in seen:
+            seen.add(key)
+            out.append(row)
+            if len(out) == count:
+                break
+    return out
 
 
 def _approach_of(row: sqlite3.Row, ranking: str) -> dict:

@@ -171,3 +171,12 @@ def test_a_database_made_before_sim_params_is_migrated(tmp_path):
     X.insert_rows(conn, [row("a", 0.1, FORCE_CLOSURE, eps=0.3)])
     conn.close()
     assert X.best_approach(path, "rice_box", "wrap")["sim_params"] == ""
+
+
+def test_an_approach_learned_twice_is_ranked_once(db):
+    path, ids = db
+    conn = X.connect(path)
+    (again,) = X.insert_rows(conn, [row("a2", 0.1, FORCE_CLOSURE, eps=0.30)])  # row a, learned again
+    conn.close()
+    ranked = X.ranked_approaches(path, "rice_box", "wrap", "primitive", count=3)
+    assert [b["source_id"] for b in ranked] == ids[:2] and again not in [b["source_id"] for b in ranked]

@@ -38,6 +38,6 @@ def run(args) -> int:
     else:
         print(result["table"])
         print("wrote " + ", ".join(result[k] for k in ("csv", "png", "markdown") if result.get(k)))
-    for failure in result.get("failed", []):  # parts that failed while the rest was written
+    for failure in result.get("failures", []):  # parts that failed while the rest was written
         print(f"pbd-grasp evaluate {args.experiment}: failed: {failure}", file=sys.stderr)
-    return 1 if result.get("failed") else 0
+    return 1 if result.get("failures") else 0

@@ -175,7 +175,7 @@ def run(args) -> dict:
             module, step_args = parse_step(step)
             try:
                 results[step.name] = module.run(step_args)
-                error = "; ".join(results[step.name].get("failed", []))  # a part that failed, the rest kept
+                error = "; ".join(results[step.name].get("failures", []))  # a part that failed, the rest kept
             except Exception as exc:  # noqa: BLE001 - reported in the report and the exit code
                 results[step.name], error = None, f"{type(exc).__name__}: {exc}"
             timing.append({"step": step.name, "command": f"pbd-grasp evaluate {module.NAME} " + " ".join(step.argv),
@@ -197,7 +197,7 @@ def run(args) -> dict:
     report_path.parent.mkdir(parents=True, exist_ok=True)
     report_path.write_text(text, encoding="utf-8")
     failed = [f"{t['step']}: {t['error']}" for t in timing if t["error"]]
-    return {"csv": str(summary_path), "png": "", "markdown": str(report_path), "failed": failed,
+    return {"csv": str(summary_path), "png": "", "markdown": str(report_path), "failures": failed,
             "table": common.markdown_table(["what", "paper", "ours"], [[r.what, r.paper, r.ours] for r in summary]),
             "wall_time_s": round(wall_s, 1)}
 

@@ -28,7 +28,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> dict:
     ctx = common.Context(args)
-    header = ["", "discarded", "run", "force closure", "failed", "simulation error", "FC share of run"]
+    header = ["", "discarded", "run", "force closure", "failed grasps", "simulation error", "FC share of run"]
     paper = counts.PAPER
     table = [["paper", f"{paper['discarded']:,}", f"{paper['run']:,}", f"{paper[FORCE_CLOSURE]}",
               f"{paper[FAILED]}", f"{paper[SIMULATION_ERROR]}", "50 %"]]

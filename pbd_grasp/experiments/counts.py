@@ -161,7 +161,7 @@ def run(args) -> dict:
                      [r["outcome"] for r in dyn.get(j.key, [])] for j, d in zip(dyn_jobs, dist)]
     _, _, grid_reach = discards_by_angle(dyn_jobs, reach_per_job)
 
-    header = ["", "approaches / attempts", "discarded", "run", "force closure", "failed", "simulation error",
+    header = ["", "approaches / attempts", "discarded", "run", "force closure", "failed grasps", "simulation error",
               "FC share of run"]
     reach_text = f"arm-reach model on ({reach_m:.2f} m)"
     table = [row_of("paper (dynamic, GraspIt!)", paper, paper=True),

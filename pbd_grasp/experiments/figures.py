@@ -172,4 +172,4 @@ def run(args) -> dict:
     md_path = ctx.out / "grasp_figures.md"
     md_path.write_text(md, encoding="utf-8")
     return {"markdown": str(md_path), "csv": "", "png": str(ctx.out / "fig6.png"), "table": md,
-            "fig6_outcomes": outcomes, "fig7": graph, "best_grasps": cases, "failed": failed}
+            "fig6_outcomes": outcomes, "fig7": graph, "best_grasps": cases, "failures": failed}

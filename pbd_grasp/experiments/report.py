@@ -108,7 +108,7 @@ def summary_rows(results: dict, args) -> list[SummaryRow]:
         paper = {"approaches": "1,377", "discarded": "1,035", "run": "342", "fc": "171", "failed": "170",
                  "error": "1", "fc_share": "50 %"}
         names = {"approaches": "approaches", "discarded": "discarded (table, reach)", "run": "run",
-                 "fc": "force closure", "failed": "failed", "error": "simulation error",
+                 "fc": "force closure", "failed": "failed grasps", "error": "simulation error",
                  "fc_share": "force-closure share of the run grasps"}
         for key, text in counts_text(c["counts"]["dynamic"]).items():
             add(f"s51.{key}", f"5.1 dynamic sweep: {names[key]}", paper[key], text)
