@@ -1,9 +1,12 @@
-# The two commands of the README: `make demo` and `make test`. Both bootstrap first (a fast no-op when done).
+# The commands of the README: `make demo`, `make test` and `make results`. Each bootstraps first (a fast no-op when done).
 SHELL := /bin/bash
 ENV := . ./env.sh
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test bags clean
+RESULTS_DB ?= out/results.sqlite
+RESULTS_ARGS ?=
+
+.PHONY: setup demo test bags results clean
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -16,6 +19,10 @@ test: setup
 
 bags: setup
 	@$(ENV) && pbd-grasp make-bags
+
+# Every experiment of the paper, one report (docs/RESULTS.md); resumes from $(RESULTS_DB).
+results: setup
+	@$(ENV) && pbd-grasp evaluate all --db $(RESULTS_DB) --out docs/results --report docs/RESULTS.md $(RESULTS_ARGS)
 
 clean:
 	rm -rf build install log .stamps env.sh out
