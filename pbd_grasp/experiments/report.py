@@ -230,8 +230,9 @@ def claims(results: dict, db) -> list[str]:
         dyn, reach = c["counts"]["dynamic"], c["counts"]["dynamic_reach"]
         nearest = min(c["ablations"].items(), key=lambda kv: abs(kv[1]["discarded"] - 1035), default=None)
         text = (f"**Section 5.1, 1,035 of 1,377 discarded**: ours {dyn['discarded']:,} "
-                f"({dyn[DISCARDED_TABLE]:,} by the table). Only the table discards without an arm model: nothing is "
-                f"out of reach at the table centre. With the arm-reach model (shoulder beside the table, reach "
+                f"({dyn[DISCARDED_TABLE]:,} by the table"
+                + (": without an arm model nothing is out of reach at the table centre" if not dyn[DISCARDED_REACH]
+                   else "") + "). With the arm-reach model (shoulder beside the table, reach "
                 f"{counts.REACH_MODEL['reach_m']:.2f} m at the wrist) {reach['discarded']:,} are discarded")
         if nearest:
             name, t = nearest
@@ -248,11 +249,21 @@ def claims(results: dict, db) -> list[str]:
 
         test = f9["tests"].get("dynamic_vs_kinematic")
         holds = bool(test) and test["p"] < 0.05 and test["median_difference"] > 0
+        by_rank: dict[int, list[float]] = {}
+        for r in read_csv(f9["csv"]):
+            if r["mode"] == "dynamic" and r["rank"] != "0" and float(r["distance_cm"]) > 0:
+                by_rank.setdefault(int(r["rank"]), []).append(float(r["success_rate"]))
+        mean_of = {k: sum(v) / len(v) for k, v in by_rank.items()}
+        pick = read_csv((results.get(FIG9_PICK) or {}).get("csv"))
+        ranks = {int(r["rank"]): r["source_id"] for r in read_csv(f9["csv"]) if r["rank"] != "0"}
+        picked = next((k for k, sid in ranks.items() if pick and sid == pick[0]["source_id"]), None)
+        spread = (f" Over 1-4 cm the top-quality approach (rank 1) reaches {pct(mean_of.get(1))} under the controller"
+                  + (f", the quality x robustness pick (rank {picked}) {pct(mean_of.get(picked))}" if picked else "")
+                  + f"; the top {len(mean_of)} range from {pct(min(mean_of.values()))} to {pct(max(mean_of.values()))}."
+                  if mean_of else "")
         out.append(f"**Fig. 9, \"dynamic simulation and the controller yields significantly better grasps than "
                    f"purely kinematic simulation\"**: {'holds' if holds else 'does not hold'} over the top approaches. "
-                   f"{verdict(f9['tests'])} (Fig. 9 over the top approaches; the single top-quality approach is a "
-                   "knife-edge grasp, which is why the claim is tested on a distribution and the dynamic experiment "
-                   "chooses by quality x robustness.)")
+                   f"{verdict(f9['tests'])}{spread} (Fig. 9 over the top approaches.)")
     f8 = rates_by_case(read_csv((results.get(FIG8) or {}).get("csv")))
     if f8:
         means = {case: moved_mean(r) for case, r in f8.items() if case[2] == "detailed"}
@@ -304,7 +315,7 @@ def claims(results: dict, db) -> list[str]:
                       f"{'the handle decides its tolerance' if touches else 'turning the mug changes nothing'}; the "
                       "paper's grasp evidently held the handle (\"the precision grasps target details of an object, "
                       "e.g. ... the ear of the mug\"), which on our grid does not win on quality.") if radii else ""
-        out.append("**Table 1, rotation tolerances**: " + ("within 5 deg of the paper for every case" if not off else
+        out.append("**Table 1, rotation tolerances**: " + ("within 5 deg of the paper for every case (or at least as tolerant as the errors tried)." if not off else
                    "differ by more than 5 deg for " + "; ".join(off) + ". A tolerance belongs to the approach the "
                    "quality measure picked on our grid (Table 1).") + handle + " The symmetric bottle and orange are "
                    "unaffected, as in the paper.")
