@@ -311,14 +311,15 @@ def claims(results: dict, db) -> list[str]:
             radii = contact_radii_mm(db, mug)
             touches = any(r > 42.0 for r in radii)  # the detailed mug's wall ends 40 mm from its axis
             handle = (f" The learned mug precision disc's contacts lie {min(radii):.0f}-{max(radii):.0f} mm from the "
-                      f"mug's axis: it {'touches' if touches else 'does not touch'} the handle (beyond 40 mm), so "
-                      f"{'the handle decides its tolerance' if touches else 'turning the mug changes nothing'}; the "
-                      "paper's grasp evidently held the handle (\"the precision grasps target details of an object, "
-                      "e.g. ... the ear of the mug\"), which on our grid does not win on quality.") if radii else ""
-        out.append("**Table 1, rotation tolerances**: " + ("within 5 deg of the paper for every case (or at least as tolerant as the errors tried)." if not off else
-                   "differ by more than 5 deg for " + "; ".join(off) + ". A tolerance belongs to the approach the "
-                   "quality measure picked on our grid (Table 1).") + handle + " The symmetric bottle and orange are "
-                   "unaffected, as in the paper.")
+                      f"mug's axis: it {'touches' if touches else 'does not touch'} the handle (beyond 40 mm)"
+                      + ("." if touches else ", so turning the mug changes nothing; the paper's precision grasps "
+                         "\"target details of an object, e.g. ... the ear of the mug\", and a handle grasp does not "
+                         "win on quality on our grid.")) if radii else ""
+        same = "within 5 deg of the paper for every case (or at least as tolerant as the errors tried)."
+        differ = ("differ by more than 5 deg for " + "; ".join(off) + ". A tolerance belongs to the approach the "
+                  "quality measure picked on our grid (Table 1).")
+        out.append("**Table 1, rotation tolerances**: " + (differ if off else same) + handle
+                   + " The symmetric bottle and orange are unaffected, as in the paper.")
     tr = rates_by_case(read_csv((results.get(TRAINING) or {}).get("csv")))
     if tr:
         diffs = {(o, g): moved_mean(tr[(o, g, "primitive")]) - moved_mean(tr[(o, g, "detailed")])
