@@ -190,18 +190,23 @@ def run(args) -> dict:
     csv_header = ["table", "case", "theta_deg", "phi_deg", "attempts", "discarded", DISCARDED_TABLE,
                   DISCARDED_REACH, "run", FORCE_CLOSURE, FAILED, SIMULATION_ERROR]
 
-    fig = common.figure(figsize=(11, 4))
-    ax1, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.4, 1]})
-    im = ax1.imshow(grid, origin="upper", cmap="Reds", aspect="auto", vmin=0, vmax=max(1, grid.max()))
-    ax1.set_xticks(range(len(phis)), [f"{p:.0f}" for p in phis], rotation=90, fontsize=7)
-    ax1.set_yticks(range(len(thetas)), [f"{t:g}" for t in thetas], fontsize=7)
-    ax1.set(xlabel="phi [deg]", ylabel="theta [deg]", title="discarded (of the psi values), dynamic sweep")
+    fig = common.figure(figsize=(15, 4))
+    ax0, ax1, ax2 = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
+    for ax, counts_grid, title in ((ax0, grid, "discarded (of the psi values), dynamic sweep"),
+                                   (ax1, grid_reach, f"... with the arm-reach model ({reach_m:.2f} m)")):
+        im = ax.imshow(counts_grid, origin="upper", cmap="Reds", aspect="auto", vmin=0,
+                       vmax=max(1, ctx.settings["n_psi"]))
+        ax.set_xticks(range(len(phis)), [f"{p:.0f}" for p in phis], rotation=90, fontsize=7)
+        ax.set_yticks(range(len(thetas)), [f"{t:g}" for t in thetas], fontsize=7)
+        ax.set(xlabel="phi [deg] (the arm's shoulder is at phi = 90)", ylabel="theta [deg]", title=title)
     fig.colorbar(im, ax=ax1)
     ax2.plot([r for r, _ in curve], [t["discarded"] for _, t in curve], "o-", label="discarded, ours")
     ax2.axhline(PAPER["discarded"], color="k", ls="--", label="paper: 1,035")
     ax2.axhline(counts["dynamic"]["discarded"], color="grey", ls=":", label="ours without the reach model")
-    for n, t, _ in variant_counts:
-        ax2.plot([max(REACH_CURVE_M) + 0.03], [t["discarded"]], "s", label=f"{n} (no reach model)")
+    for k, (n, t, with_r) in enumerate(variant_counts):
+        line = ax2.plot([max(REACH_CURVE_M) + 0.02 + 0.01 * k], [t["discarded"]], "s", label=f"{n}, no reach model")
+        ax2.plot([reach_m + 0.005 * (k + 1)], [with_r["discarded"]], "^", color=line[0].get_color(),
+                 label=f"{n}, reach {reach_m:.2f} m")
     ax2.set(xlabel="arm reach [m] (wrist, shoulder beside the table)", ylabel="discarded approaches",
             title="What moves the count")
     ax2.legend(fontsize=7)
