@@ -96,7 +96,7 @@ class GraspJob:
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
         object.__setattr__(self, "retractions_m", retractions)
-        object.__setattr__(self, "sim", sim_overrides(self.sim))
+        object.__setattr__(self, "sim", sim_overrides(self.sim, self.mode))
         identity = [(f.name, getattr(self, f.name)) for f in fields(self)
                     if f.name != "key" and not (f.name in ("sim", "fixed_hand") and not getattr(self, f.name))]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
@@ -110,14 +110,17 @@ class GraspJob:
         return TablePose(p.x + e.x, p.y + e.y, p.phi + e.phi)
 
 
-def sim_overrides(pairs) -> tuple:
+def sim_overrides(pairs, mode: str = DYNAMIC) -> tuple:
     """SimParams overrides as a sorted tuple of (name, value) pairs (lists made tuples), checked by
-    building the SimParams: ValueError naming an unknown field or a bad value."""
+    building the SimParams: ValueError naming an unknown field or a bad value. In kinematic mode the
+    settings only the dynamic step reads (SimParams.DYNAMIC_ONLY) are left out: such a job is the
+    same job without them."""
     if not pairs:
         return ()
     from pbd_grasp.sim.simulator import SimParams
 
-    items = tuple(sorted((str(k), tuple(v) if isinstance(v, list) else v) for k, v in dict(pairs).items()))
+    items = tuple(sorted((str(k), tuple(v) if isinstance(v, list) else v) for k, v in dict(pairs).items()
+                         if mode == DYNAMIC or k not in SimParams.DYNAMIC_ONLY))
     known = {f.name for f in fields(SimParams)}
     unknown = [k for k, _ in items if k not in known]
     if unknown:

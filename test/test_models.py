@@ -86,11 +86,16 @@ def test_without_breakaway_the_distal_keeps_a_third_of_the_proximal_at_any_force
         pressed = max(pressed, float(sim.data.sensordata[3:6].max()))
     assert pressed > 2 * sim.params.breakaway_force_n  # pressed well past the breakaway force
     np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=5e-3)
-    # The kinematic close keeps it too: a blocked proximal link stops its distal link.
-    sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4))
-    sim.kinematic_close(np.zeros(4))
-    q = sim.state().joint_positions_rad
-    np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=1e-9)
+    # The kinematic close is GraspIt!'s auto-grasp, whose Barrett fingers break away either way.
+    closes = []
+    for breakaway in (True, False):
+        kin = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))],
+                            params=SimParams(breakaway=breakaway))
+        kin.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4))
+        kin.kinematic_close(np.zeros(4))
+        closes.append(kin.state().joint_positions_rad)
+    np.testing.assert_array_equal(closes[0], closes[1])
+    assert np.any(closes[1][[2, 4, 6]] > closes[1][[1, 3, 5]] / 3 + 0.05)  # a distal closed on past 1:3
 
 
 def test_a_known_weight_on_a_pad_reads_m_g_within_5_percent():

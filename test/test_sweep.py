@@ -137,3 +137,17 @@ def test_dynamic_sweep_runs_five_second_episodes_under_the_controller(tmp_path):
     assert run and all(t == pytest.approx(5.0) for t, _, _ in run)
     assert all(r == pytest.approx(0.01) for _, r, _ in run)  # one retraction step d
     assert all("controller" in m for _, _, m in run)
+
+
+def test_simulator_overrides_are_checked_stored_and_dynamic_only_ones_leave_kinematic_jobs_alone():
+    scheme, a = sweep.barrett_scheme("wrap"), Approach(0.0, 0.0, 0.0)
+    job = lambda mode, **kw: sweep.GraspJob("rice_box", "detailed", mode, a, scheme, **kw)  # noqa: E731
+    assert job("kinematic", sim={"breakaway": False}).key == job("kinematic").key  # the close breaks away anyway
+    off = job("dynamic", sim={"breakaway": False})
+    assert off.sim == (("breakaway", False),) and off.key != job("dynamic").key
+    with pytest.raises(ValueError, match="unknown simulator setting"):
+        job("dynamic", sim={"breakaway_n": 1.0})
+    with pytest.raises(ValueError, match="reach_m"):
+        job("kinematic", sim={"reach_m": -1.0})
+    (row,) = sweep.run_job(job("kinematic", sim={"object_scale": [0.8, 0.8, 0.8]}))
+    assert row["sim_params"] == '{"object_scale": [0.8, 0.8, 0.8]}' and row["outcome"] in OUTCOMES

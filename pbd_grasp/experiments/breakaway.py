@@ -4,8 +4,10 @@ The paper's controller model couples each finger's two joints by a fixed relatio
 is modeled such that the two joint angles of each finger have a fixed relation"); this cell's hand
 has the BH8-280's TorqueSwitch: once a proximal link is pressed by more than breakaway_force_n, it
 stops and the distal link closes on alone. `SimParams(breakaway=False)` keeps the 1:3 coupling at any
-force (the paper's model). Both models run the rice-box fingertip sweep (counts as section 5.1) and
-the Fig.-9 protocol (`evaluate fig9`) over their own top approaches.
+force in the dynamic step (the paper's model); the kinematic closes stay GraspIt!'s auto-grasp, whose
+Barrett fingers break away (as the paper's kinematic simulations did in GraspIt!). Both models run the
+rice-box fingertip sweep (counts as section 5.1) and the Fig.-9 protocol (`evaluate fig9`) over their
+own top approaches.
 """
 from __future__ import annotations
 

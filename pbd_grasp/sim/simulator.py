@@ -55,9 +55,10 @@ class SimParams:
     along the approach axis (0 = at the palm; the BarrettHand's wrist flange is 76 mm behind the palm
     surface), so an approach whose start pose the arm cannot reach is discarded_reach (the paper's
     "obviously out of reach"); gap_m: space left between hand and object after the approach;
-    march_step_m: coarse step of the approach search; breakaway: the TorqueSwitch is on (False: each
-    finger's distal joint keeps the fixed 1:3 relation to its proximal joint at any force, the
-    paper's controller model); breakaway_force_n: proximal-link contact force at which the
+    march_step_m: coarse step of the approach search; breakaway: the TorqueSwitch of the dynamic
+    step is on (False: each finger's distal joint keeps the fixed 1:3 relation to its proximal joint
+    at any force, the model under the paper's controller; the kinematic close always breaks away, as
+    GraspIt!'s Barrett does: `DYNAMIC_ONLY`); breakaway_force_n: proximal-link contact force at which the
     TorqueSwitch releases the distal link; close_step_rad: coarse step of the kinematic close;
     contact_tolerance_m: in the kinematic close, hand and object surfaces closer than this count as
     touching (GraspIt!'s contact threshold; larger than gap_m so that the palm, which the approach
@@ -77,6 +78,9 @@ class SimParams:
     close_step_rad: float = 0.035
     contact_tolerance_m: float = 0.001
     object_scale: tuple[float, float, float] = scene.NO_SCALE
+
+    # The settings only the dynamic step reads (a kinematic close is the same without them).
+    DYNAMIC_ONLY = ("breakaway", "breakaway_force_n")
 
     def __post_init__(self) -> None:
         limits.bounded("wrist_offset_m", self.wrist_offset_m, 0.0, limits.MAX_REACH_M)
@@ -505,8 +509,9 @@ class HandSimulator:
 
     def kinematic_close(self, preshape_rad: np.ndarray) -> GraspOutcome:
         """GraspIt!'s auto-grasp: from the current hand pose, close every finger until its links touch
-        something (the object stays fixed); a blocked proximal link lets the distal link close on
-        (with SimParams.breakaway off the whole finger stops there).
+        something (the object stays fixed); a blocked proximal link lets the distal link close on, as
+        GraspIt!'s model of the Barrett's finger DOFs does (its BreakAwayDOF), whatever
+        SimParams.breakaway says (that switch is the dynamic TorqueSwitch's).
         Surfaces within contact_tolerance_m count as touching: the hand is moved that far forward
         along its approach for the close and the evaluation, and back afterwards. Returns the quality
         of the final contacts (contact forces are not meaningful here)."""
@@ -555,8 +560,6 @@ class HandSimulator:
         while True:
             prox_moving &= ~hit_p & ~hit_d & (prox < self._prox_limit)
             dist_moving &= ~hit_d & (dist < self._dist_limit)
-            if not self.params.breakaway:  # the fixed 1:3 relation: the distal stops with its proximal
-                dist_moving &= prox_moving
             if not dist_moving.any():
                 break
             base_p, base_d = prox.copy(), dist.copy()
