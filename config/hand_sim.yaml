@@ -21,5 +21,5 @@ hand_sim:
     arm_base_m: [0.0, 0.55, 0.75]  # virtual arm shoulder (robot side of the table) [m]
     reach_m: 1.0                   # the arm reaches this far from its shoulder; a start beyond -> discarded_reach [m]
     wrist_offset_m: 0.0            # reach measured this far behind the palm (0.076: the BH8-280 wrist flange) [m]
-    breakaway: true                # TorqueSwitch on; false: distal joint fixed at 1/3 of the proximal (paper's model)
+    breakaway: false               # TorqueSwitch; false: distal fixed at 1/3 of the proximal (paper's model, default)
     breakaway_force_n: 3.0         # proximal-link contact force that releases the distal link [N]

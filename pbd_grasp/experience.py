@@ -114,8 +114,8 @@ def connect(db_path: str | os.PathLike) -> sqlite3.Connection:
 
 
 def sim_params_text(overrides) -> str:
-    """The sim_params column of a job's simulator overrides ((name, value) pairs of
-    pbd_grasp.sim.SimParams fields): sorted JSON, '' for none (the defaults)."""
+    """The sim_params column of a job's settings (GraspJob.settings: (name, value) pairs of SimParams
+    fields where they differ from pbd_grasp.sim_settings.REFERENCE): sorted JSON, '' for none."""
     pairs = dict(overrides)
     return json.dumps({k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(pairs.items())}) \
         if pairs else ""
@@ -206,14 +206,15 @@ def outcome_counts(conn: sqlite3.Connection, job_keys: Iterable[str] | None = No
 
 def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
                   variant: str | None = None, mode: str | None = None,
-                  robust: bool = False, sim_params: str = "") -> dict | None:
+                  robust: bool = False, sim_params: str | None = None) -> dict | None:
     """The approach of the best learned force-closure grasp of `object_name` with `barrett_grasp`.
 
     Ranking by quality (epsilon_l1 for power, volume_l1 for precision grasps); with robust=True by
     quality x robustness among the rows that have position-error trials (robustness = the
     force-closure rate of that row's trials in its own mode and simulator settings), falling back to
     quality when no row has trials yet. `variant` and `mode` restrict the learned rows (None = any);
-    `sim_params` selects the simulator settings they were learned with ('' = the defaults). Returns
+    `sim_params` selects the simulator settings they were learned with (their sim_params column; None =
+    the simulator's defaults in each row's mode, `default_sim_params`). Returns
     None when no such grasp was learned (or the file does not exist), else a dict with theta, phi,
     psi [rad], standoff, retraction [m], quality, quality_measure, robustness (None without trials),
     trials (their count), score, ranking ('quality' or 'quality_x_robustness'), variant, mode,
@@ -223,9 +224,16 @@ def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: s
     return found[0] if found else None
 
 
+def default_sim_params(mode: str) -> str:
+    """The sim_params of a job in `mode` with the simulator's default settings."""
+    from pbd_grasp import sim_settings
+
+    return sim_params_text(sim_settings.overrides((), mode))
+
+
 def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
                       variant: str | None = None, mode: str | None = None, count: int = 1,
-                      robust: bool = False, sim_params: str = "") -> list[dict]:
+                      robust: bool = False, sim_params: str | None = None) -> list[dict]:
     """The `count` best learned force-closure approaches, best first, ranked as `best_approach`
     ranks them (each a dict like its result), each approach once (its best row); with robust=True only
     rows with trials are ranked by quality x robustness, and the list is by quality when no row has
@@ -244,8 +252,14 @@ def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_gras
         return []
     conn = connect(db_path)
     try:
-        where = "a.purpose = ? AND a.object = ? AND a.grasp = ? AND a.outcome = ? AND a.sim_params = ?"
-        params: list = [LEARN, object_name, barrett_grasp, FORCE_CLOSURE, sim_params]
+        where = "a.purpose = ? AND a.object = ? AND a.grasp = ? AND a.outcome = ?"
+        params: list = [LEARN, object_name, barrett_grasp, FORCE_CLOSURE]
+        if sim_params is None:
+            where += f" AND a.sim_params = CASE a.mode WHEN '{DYNAMIC}' THEN ? ELSE ? END"
+            params += [default_sim_params(DYNAMIC), default_sim_params(KINEMATIC)]
+        else:
+            where += " AND a.sim_params = ?"
+            params.append(sim_params)
         for col, val in (("variant", variant), ("mode", mode)):
             if val is not None:
                 where += f" AND a.{col} = ?"

@@ -25,7 +25,7 @@ from typing import Iterable, Sequence
 
 from tqdm import tqdm
 
-from pbd_grasp import experience
+from pbd_grasp import experience, sim_settings
 from pbd_grasp.early_stop import EarlyStop
 from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
 from pbd_grasp.vocabulary import (
@@ -65,11 +65,12 @@ class GraspJob:
     pose on the table; error: believed pose minus true pose (x [m], y [m], phi [rad]), the pose error
     the hand plans with; purpose: 'learn' or an experiment name; source_id: the learned row an
     experiment re-runs; seed: the job's own random seed; sim: overrides of the simulator's
-    settings, (name, value) pairs of pbd_grasp.sim.SimParams fields (() = the defaults; stored as
-    the rows' sim_params); fixed_hand: the hand is placed for the believed pose and does not
-    re-approach the object where it stands (HandSimulator.place_hand; paper Fig. 10). sim and
-    fixed_hand enter the key only when set, so the keys of jobs without them stay those of databases
-    made before the two existed.
+    default settings, (name, value) pairs of SimParams fields (pbd_grasp.sim_settings); settings
+    (derived): the job's settings where they differ from sim_settings.REFERENCE, what it runs with,
+    its key holds and its rows store (sim_params); fixed_hand: the hand is placed for the believed
+    pose and does not re-approach the object where it stands (HandSimulator.place_hand; paper Fig.
+    10). settings and fixed_hand enter the key only when not empty / set, so jobs of the reference
+    model keep the keys of databases made before the two existed.
     """
 
     object_name: str
@@ -86,6 +87,7 @@ class GraspJob:
     early_stop: bool = False
     sim: tuple = ()
     fixed_hand: bool = False
+    settings: tuple = field(init=False, compare=False)
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -96,9 +98,11 @@ class GraspJob:
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
         object.__setattr__(self, "retractions_m", retractions)
-        object.__setattr__(self, "sim", sim_overrides(self.sim, self.mode))
-        identity = [(f.name, getattr(self, f.name)) for f in fields(self)
-                    if f.name != "key" and not (f.name in ("sim", "fixed_hand") and not getattr(self, f.name))]
+        object.__setattr__(self, "sim", sim_settings.checked(self.sim))
+        object.__setattr__(self, "settings", sim_settings.overrides(self.sim, self.mode))
+        identity = [(f.name, self.settings if f.name == "sim" else getattr(self, f.name)) for f in fields(self)
+                    if f.name not in ("key", "settings")
+                    and not (f.name == "sim" and not self.settings or f.name == "fixed_hand" and not self.fixed_hand)]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
         object.__setattr__(self, "key", digest)
 
@@ -110,32 +114,14 @@ class GraspJob:
         return TablePose(p.x + e.x, p.y + e.y, p.phi + e.phi)
 
 
-def sim_overrides(pairs, mode: str = DYNAMIC) -> tuple:
-    """SimParams overrides as a sorted tuple of (name, value) pairs (lists made tuples), checked by
-    building the SimParams: ValueError naming an unknown field or a bad value. In kinematic mode the
-    settings only the dynamic step reads (SimParams.DYNAMIC_ONLY) are left out: such a job is the
-    same job without them."""
-    if not pairs:
-        return ()
-    from pbd_grasp.sim.simulator import SimParams
-
-    items = tuple(sorted((str(k), tuple(v) if isinstance(v, list) else v) for k, v in dict(pairs).items()
-                         if mode == DYNAMIC or k not in SimParams.DYNAMIC_ONLY))
-    known = {f.name for f in fields(SimParams)}
-    unknown = [k for k, _ in items if k not in known]
-    if unknown:
-        raise ValueError(f"unknown simulator setting(s) {unknown}; SimParams has {sorted(known)}")
-    SimParams(**dict(items))
-    return items
-
-
 @lru_cache(maxsize=4)
-def _simulator(object_name: str, variant: str, sim: tuple = ()):
-    """One simulator per (object, variant, settings) and process, reused (reset) by every job there."""
-    from pbd_grasp.sim.simulator import HandSimulator, SimParams
+def _simulator(object_name: str, variant: str, settings: tuple = ()):
+    """One simulator per (object, variant, settings: GraspJob.settings) and process, reused (reset) by
+    every job there."""
+    from pbd_grasp.sim.simulator import HandSimulator
 
     return HandSimulator([ObjectPlacement(object_name, TablePose(0.0, 0.0))], variant, object_name,
-                         params=SimParams(**dict(sim)))
+                         params=sim_settings.params_of(settings))
 
 
 @lru_cache(maxsize=1)
@@ -164,7 +150,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
     Kinematic jobs place the hand once and then, per attempt, retract it further (to the attempt's
     total retraction) and close the fingers from the preshape again; dynamic attempts each run a
     whole episode from a fresh scene."""
-    sim = _simulator(job.object_name, job.variant, job.sim)
+    sim = _simulator(job.object_name, job.variant, job.settings)
     scene = [ObjectPlacement(job.object_name, job.object_pose)]
     results = []
     if job.mode == DYNAMIC:
@@ -210,7 +196,7 @@ def run_job(job: GraspJob) -> list[dict]:
                "theta_rad": a.theta, "phi_rad": a.phi, "psi_rad": a.psi, "standoff_m": a.standoff,
                "retraction_m": retraction_m, "object_x_m": p.x, "object_y_m": p.y,
                "object_phi_rad": p.phi, "error_x_m": e.x, "error_y_m": e.y, "error_phi_rad": e.phi,
-               "seed": job.seed, "sim_params": experience.sim_params_text(job.sim)}
+               "seed": job.seed, "sim_params": experience.sim_params_text(job.settings)}
         row.update(experience.outcome_row(outcome, s.strategy))
         rows.append(row)
     return rows

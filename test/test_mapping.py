@@ -56,7 +56,7 @@ def _learned_row(theta, quality, grasp="wrap", strategy="power", retraction_m=0.
                object="bottle", variant="detailed", grasp=grasp, strategy=strategy, mode="kinematic",
                theta_rad=theta, phi_rad=0.3, psi_rad=0.1, standoff_m=0.2, retraction_m=retraction_m,
                object_x_m=0.0, object_y_m=0.0, object_phi_rad=0.0, error_x_m=0.0, error_y_m=0.0,
-               error_phi_rad=0.0, seed=0, code_version="test")
+               error_phi_rad=0.0, seed=0, sim_params="", code_version="test")
     return row
 
 

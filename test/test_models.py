@@ -62,7 +62,7 @@ def test_distal_follows_one_third_of_proximal_while_free():
 
 def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
     # The open hand from the side onto the rice box's wide face: the proximal links land on the face.
-    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], params=SimParams(breakaway=True))
     assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
     history = [sim.step(np.array([0.0, 0.3, 0.3, 0.3])).joint_positions_rad for _ in range(1500)]
     q_mid, q_end = history[700], history[-1]
@@ -77,8 +77,9 @@ def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
 
 
 def test_without_breakaway_the_distal_keeps_a_third_of_the_proximal_at_any_force():
-    # As above, but SimParams(breakaway=False): the paper's model, the 1:3 relation stays.
-    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], params=SimParams(breakaway=False))
+    # As above, but breakaway off (the default, the paper's model): the 1:3 relation stays.
+    assert SimParams().breakaway is False
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
     assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
     pressed = 0.0
     for _ in range(1500):

@@ -6,6 +6,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -142,9 +143,13 @@ def test_dynamic_sweep_runs_five_second_episodes_under_the_controller(tmp_path):
 def test_simulator_overrides_are_checked_stored_and_dynamic_only_ones_leave_kinematic_jobs_alone():
     scheme, a = sweep.barrett_scheme("wrap"), Approach(0.0, 0.0, 0.0)
     job = lambda mode, **kw: sweep.GraspJob("rice_box", "detailed", mode, a, scheme, **kw)  # noqa: E731
-    assert job("kinematic", sim={"breakaway": False}).key == job("kinematic").key  # the close breaks away anyway
-    off = job("dynamic", sim={"breakaway": False})
-    assert off.sim == (("breakaway", False),) and off.key != job("dynamic").key
+    assert job("kinematic", sim={"breakaway": True}).key == job("kinematic").key  # the close breaks away anyway
+    # Settings are stored as they differ from the reference model (the TorqueSwitch on, every row made before
+    # sim_params existed): the default dynamic model (off) is not it, a job asking for it back is.
+    on = job("dynamic", sim={"breakaway": True})
+    assert job("dynamic").settings == (("breakaway", False),) and on.settings == () and on.sim == (("breakaway", True),)
+    assert job("dynamic", sim={"breakaway": False}).key == job("dynamic").key != on.key
+    assert replace(on, seed=3).settings == ()  # a copied job keeps its model
     with pytest.raises(ValueError, match="unknown simulator setting"):
         job("dynamic", sim={"breakaway_n": 1.0})
     with pytest.raises(ValueError, match="reach_m"):

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 from pbd_grasp import argtypes as _args
 from pbd_grasp.experiments import common, counts, fig9
+from pbd_grasp.sim_settings import SimParams
 from pbd_grasp.vocabulary import DYNAMIC, FAILED, FORCE_CLOSURE, SIMULATION_ERROR
 
 NAME = "breakaway"
-MODELS = (("breakaway on (the BH8-280's TorqueSwitch, default)", ()),
+MODELS = (("breakaway on (the BH8-280's TorqueSwitch)", (("breakaway", True),)),
           ("breakaway off (fixed 1:3 coupling, the paper's model)", (("breakaway", False),)))
 
 
@@ -37,7 +38,9 @@ def run(args) -> dict:
     protocol_rows, csv_rows, results = [], [], {}
     fig = common.figure(figsize=(12, 4.5))
     axes = fig.subplots(1, 2, sharey=True)
-    for ax, (label, sim) in zip(axes, MODELS):
+    default = SimParams().breakaway
+    for ax, (name, sim) in zip(axes, MODELS):
+        label = name + (" (default)" if dict(sim)["breakaway"] == default else "")
         jobs = ctx.learn_jobs(counts.OBJECT, counts.GRASP, counts.VARIANT, DYNAMIC, sim)
         t = counts.tally(counts.outcomes_of(jobs, ctx.run(jobs, f"learn rice_box{common.sim_label(sim)}")))
         table.append([label, f"{t['discarded']:,}", f"{t['run']:,}", f"{t[FORCE_CLOSURE]:,}", f"{t[FAILED]:,}",

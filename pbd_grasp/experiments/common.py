@@ -60,7 +60,7 @@ class Context:
     def learn_jobs(self, object_name: str, grasp: str, variant: str, mode: str, sim: tuple = (),
                    scheme: GraspScheme | None = None, purpose: str = experience.LEARN) -> list[sweep.GraspJob]:
         """The learning jobs of (object, grasp) on `variant` in `mode` over the configured grid, with
-        simulator overrides `sim` (GraspJob.sim) and, for an ablation, another execution `scheme`
+        simulator overrides `sim` (of the defaults: GraspJob.sim) and, for an ablation, another execution `scheme`
         and `purpose` (rows that are not 'learn' never count as learned grasps)."""
         s = self.settings
         grid = approaches.spherical_grid(s["n_theta"], s["n_phi"], s["n_psi"],
@@ -79,7 +79,7 @@ class Context:
         jobs = self.learn_jobs(object_name, grasp, variant, mode, sim)
         self.run(jobs, f"learn {object_name}/{grasp}/{variant}/{mode}{sim_label(sim)}")
         return experience.best_approach(self.db, object_name, grasp, variant, mode, robust=robust,
-                                        sim_params=experience.sim_params_text(jobs[0].sim))
+                                        sim_params=experience.sim_params_text(jobs[0].settings))
 
     def trials(self, best: dict, object_name: str, grasp: str, variant: str, mode: str,
                errors: list[TablePose], purpose: str, object_pose: TablePose | None = None,

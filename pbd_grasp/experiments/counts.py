@@ -83,11 +83,14 @@ def outcomes_of(jobs, results) -> list[str]:
 
 def arm_distances(jobs) -> np.ndarray:
     """(n_jobs,) distance [m] from the reach model's shoulder to the wrist at each job's start pose."""
-    from pbd_grasp.sim.simulator import HandSimulator, SimParams
+    from dataclasses import replace as with_fields
+
+    from pbd_grasp.sim.simulator import HandSimulator
+    from pbd_grasp.sim_settings import params_of
     from pbd_grasp.vocabulary import ObjectPlacement
 
     job = jobs[0]
-    params = SimParams(**{**dict(job.sim), **{k: v for k, v in REACH_MODEL.items() if k != "reach_m"}})
+    params = with_fields(params_of(job.settings), **{k: v for k, v in REACH_MODEL.items() if k != "reach_m"})
     sim = HandSimulator([ObjectPlacement(job.object_name, job.object_pose)], job.variant, job.object_name, params)
     return np.array([sim.arm_distance_m(j.approach, j.believed_pose()) for j in jobs])
 

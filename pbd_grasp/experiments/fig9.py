@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from pbd_grasp import argtypes as _args
-from pbd_grasp import experience, sweep
+from pbd_grasp import experience, sim_settings
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import direction_seed, error_jobs, rates_of
 from pbd_grasp.vocabulary import DYNAMIC, KINEMATIC
@@ -38,8 +38,9 @@ def add_arguments(p) -> None:
                    help="number N of top dynamic approaches evaluated (issue: N >= 20)")
     p.add_argument("--trials", type=_args.count(1, 10_000), default=20, help="random directions per distance")
     p.add_argument("--distances-cm", type=_args.number(0.0, 50.0), nargs="+", default=[0, 1, 2, 3, 4])
-    p.add_argument("--no-breakaway", action="store_true",
-                   help="simulator with the TorqueSwitch off (each finger's joints in the fixed 1:3 relation)")
+    p.add_argument("--breakaway", choices=("on", "off"),
+                   help="the dynamic step's TorqueSwitch (default: the simulator's, off: each finger's joints in the "
+                        "fixed 1:3 relation)")
 
 
 def one_sided_wilcoxon(diff: np.ndarray) -> dict:
@@ -64,7 +65,7 @@ def protocol(ctx: common.Context, top: int, trials: int, distances_cm: list[floa
     Returns {'approaches': [{'rank', 'best' (experience dict), 'dynamic', 'kinematic' (rates (D,))}],
     'robust': the best_approach(robust=True) dict, 'fig8': rates (D,) of the kinematically trained
     grasp or None, 'distances_cm', 'trials', 'tests': {'dynamic_vs_kinematic', 'dynamic_vs_fig8'}}."""
-    sim_text = experience.sim_params_text(sweep.sim_overrides(sim))
+    sim_text = experience.sim_params_text(sim_settings.overrides(sim, DYNAMIC))
     ctx.learn(OBJECT, GRASP, VARIANT, DYNAMIC, sim)
     ranked = experience.ranked_approaches(ctx.db, OBJECT, GRASP, VARIANT, DYNAMIC, top, sim_params=sim_text)
     seed = direction_seed(ctx, experience.POSITION_ERROR, OBJECT, GRASP, DYNAMIC)
@@ -192,9 +193,11 @@ CSV_HEADER = ["simulator", "rank", "source_id", "theta_deg", "phi_deg", "psi_deg
 
 def run(args) -> dict:
     ctx = common.Context(args)
-    sim = (("breakaway", False),) if args.no_breakaway else ()
+    sim = (("breakaway", args.breakaway == "on"),) if args.breakaway else ()
     result = protocol(ctx, args.top, args.trials, args.distances_cm, sim)
-    label = "breakaway off" if sim else "breakaway on (default)"
+    default = sim_settings.SimParams().breakaway
+    on = dict(sim).get("breakaway", default)
+    label = f"breakaway {'on' if on else 'off'}" + (" (the default)" if on == default else " (not the default)")
     header, table = summary_table(result)
     fig = common.figure(figsize=(7, 4.5))
     plot(fig.add_subplot(), result, f"Fig. 9 protocol, top {len(result['approaches'])} dynamic approaches")
@@ -203,7 +206,7 @@ def run(args) -> dict:
           "for every approach and both modes. Success = force closure.\n\n"
           + common.markdown_table(header, table)
           + f"\nPaper: {CLAIM}\n\n{verdict(result['tests'])}\n")
-    suffix = "_no_breakaway" if sim else ""
+    suffix = "" if on == default else f"_breakaway_{'on' if on else 'off'}"
     out = common.write_outputs(ctx, f"{NAME}{suffix}", CSV_HEADER, csv_rows(result, label), md, fig)
     out["tests"] = result["tests"]
     return out

@@ -9,7 +9,7 @@ grasp log of a real run, and a Fig.-6-style snapshot of every learned best grasp
   in the 1 kHz lockstep loop (pbd_grasp.graph.grasp), plotted from the controller's episode log; its
   outcome is compared with the sweep's.
 - `best_grasps.png`: the final grasp of the best learned approach of every (object, grasp, model,
-  mode) the database holds (default simulator settings), re-run: dynamically under the controller or
+  mode) the database holds with the simulator's default settings, re-run: dynamically under the controller or
   closed kinematically, as it was learned.
 """
 from __future__ import annotations
@@ -120,8 +120,8 @@ def best_grasps(ctx: common.Context):
     """The montage of the final grasp of every learned best approach in the database."""
     conn = experience.connect(ctx.db)
     try:
-        cases = conn.execute("SELECT DISTINCT object, grasp, variant, mode FROM attempts WHERE purpose = ? AND "
-                             "sim_params = '' ORDER BY object, grasp, variant, mode", (experience.LEARN,)).fetchall()
+        cases = conn.execute("SELECT DISTINCT object, grasp, variant, mode FROM attempts WHERE purpose = ? "
+                             "ORDER BY object, grasp, variant, mode", (experience.LEARN,)).fetchall()
     finally:
         conn.close()
     found = []

@@ -332,16 +332,25 @@ def claims(results: dict, db) -> list[str]:
                    "detailed training).")
     b = results.get(BREAKAWAY)
     if b:
-        from pbd_grasp.sim.simulator import SimParams
+        from pbd_grasp.sim_settings import SimParams
 
         on, off = list(b["models"].values())[:2]
-        closer_off = abs(off["counts"]["fc_share"] - 0.5) < abs(on["counts"]["fc_share"] - 0.5)
-        out.append(f"**Breakaway** (the paper's controller model couples each finger's joints by a fixed relation): "
-                   f"force-closure share of the run grasps {pct(on['counts']['fc_share'])} with it, "
-                   f"{pct(off['counts']['fc_share'])} with the fixed coupling (paper 50 %); Fig. 9 with the fixed "
-                   f"coupling: {off['verdict']} The simulator's default is breakaway "
-                   f"{'on' if SimParams().breakaway else 'off'}; the fixed coupling is "
-                   f"{'closer to' if closer_off else 'not closer to'} the paper's share (breakaway on and off).")
+
+        def fig9_holds(model: dict) -> str:
+            test = model["tests"].get("dynamic_vs_kinematic")
+            if not test:
+                return "not tested"
+            holds = test["p"] < 0.05 and test["median_difference"] > 0
+            return f"{'holds' if holds else 'does not hold'} (p = {test['p']:.3g})"
+
+        closer = "the fixed coupling" if abs(off["counts"]["fc_share"] - 0.5) < abs(on["counts"]["fc_share"] - 0.5) \
+            else "the TorqueSwitch"
+        out.append(f"**Breakaway** (the paper's controller model keeps each finger's two joints in a fixed relation): "
+                   f"force-closure share of the run grasps {pct(on['counts']['fc_share'])} with the TorqueSwitch, "
+                   f"{pct(off['counts']['fc_share'])} with the fixed coupling (paper 50 %; {closer} is closer); the "
+                   f"Fig.-9 claim over each model's top approaches {fig9_holds(on)} with the TorqueSwitch and "
+                   f"{fig9_holds(off)} with the fixed coupling. The simulator's default is breakaway "
+                   f"{'on' if SimParams().breakaway else 'off'} (SimParams.breakaway; breakaway on and off).")
     rec = results.get(RECOGNITION)
     if rec:
         out.append(f"**Section 5.3, object recognition ~100 %, grasp recognition ~96 %**: ours "

@@ -51,8 +51,8 @@ SCHEMA = Schema("hand_sim", [
               "behind the palm); a start beyond it -> discarded_reach", "m", 0.0, limits.MAX_REACH_M, open_low=True),
     Parameter("wrist_offset_m", 0.0, "where the reach is measured: this far behind the palm along the approach",
               "m", 0.0, limits.MAX_REACH_M),
-    Parameter("breakaway", True, "TorqueSwitch on (false: each finger's distal joint keeps 1/3 of its proximal "
-              "angle at any force)"),
+    Parameter("breakaway", False, "the TorqueSwitch of the dynamic step (false, the paper's model: each "
+              "finger's distal joint keeps 1/3 of its proximal angle at any force)"),
     Parameter("breakaway_force_n", 3.0, "proximal-link contact force that releases the distal link", "N",
               0.0, limits.MAX_BREAKAWAY_FORCE_N, open_low=True),
 ], _check)

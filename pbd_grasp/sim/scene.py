@@ -18,6 +18,7 @@ import numpy as np
 
 from pbd_grasp import limits
 from pbd_grasp.resources import share_path
+from pbd_grasp.sim_settings import NO_SCALE
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 TABLE_TOP_Z = 0.75  # [m] world height of the table top
@@ -70,9 +71,6 @@ def validate_scene(names, poses, variant: str, target: str | None) -> str:
     if target not in names:
         raise ValueError(f"target {target!r} is not among the scene's objects {list(names)}")
     return target
-
-
-NO_SCALE = (1.0, 1.0, 1.0)
 
 
 def scale_body(spec: mujoco.MjSpec, name: str, scale: tuple[float, float, float]) -> None:

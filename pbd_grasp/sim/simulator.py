@@ -12,9 +12,7 @@ could resist any wrench on the object, so it holds it; the object is not lifted.
 """
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -23,6 +21,7 @@ from pbd_grasp import limits
 from pbd_grasp.quality import grasp_quality
 from pbd_grasp.sim import scene
 from pbd_grasp.sim.placement import TableProbe, approach_frame, mat_to_quat, rot_z
+from pbd_grasp.sim_settings import SimParams
 from pbd_grasp.vocabulary import (
     DISCARDED_REACH,
     DISCARDED_TABLE,
@@ -44,53 +43,6 @@ FINGERS = ("f1", "f2", "f3")
 DISTAL_RATIO = 1.0 / 3.0  # distal / proximal angle before breakaway
 HOME_POS = np.array([0.0, 0.6, 1.4])  # [m] palm out of the camera's view, pointing down
 HOME_QUAT = np.array([0.0, 1.0, 0.0, 0.0])
-
-
-@dataclass
-class SimParams:
-    """Tunables of the simulator (config/hand_sim.yaml carries the same names).
-
-    arm_base_m: (3,) world position of the (virtual) arm's shoulder; reach_m: farthest the arm
-    reaches from it; wrist_offset_m: where the reach is measured: this far behind the palm centre
-    along the approach axis (0 = at the palm; the BarrettHand's wrist flange is 76 mm behind the palm
-    surface), so an approach whose start pose the arm cannot reach is discarded_reach (the paper's
-    "obviously out of reach"); gap_m: space left between hand and object after the approach;
-    march_step_m: coarse step of the approach search; breakaway: the TorqueSwitch of the dynamic
-    step is on (False: each finger's distal joint keeps the fixed 1:3 relation to its proximal joint
-    at any force, the model under the paper's controller; the kinematic close always breaks away, as
-    GraspIt!'s Barrett does: `DYNAMIC_ONLY`); breakaway_force_n: proximal-link contact force at which the
-    TorqueSwitch releases the distal link; close_step_rad: coarse step of the kinematic close;
-    contact_tolerance_m: in the kinematic close, hand and object surfaces closer than this count as
-    touching (GraspIt!'s contact threshold; larger than gap_m so that the palm, which the approach
-    stopped just before the object, counts as a contact as it does after GraspIt!'s approach);
-    object_scale: (3,) factors on the grasp target's geometry along its x, y, z (its mass kept;
-    `pbd_grasp.sim.scene.scale_body`: any factors for boxes, uniform ones for other shapes), for
-    studies of an object's unknown dimensions.
-    """
-
-    arm_base_m: tuple[float, float, float] = limits.ARM_BASE_M
-    reach_m: float = limits.REACH_M
-    wrist_offset_m: float = 0.0
-    gap_m: float = 0.0005
-    march_step_m: float = 0.004
-    breakaway: bool = True
-    breakaway_force_n: float = 3.0
-    close_step_rad: float = 0.035
-    contact_tolerance_m: float = 0.001
-    object_scale: tuple[float, float, float] = scene.NO_SCALE
-
-    # The settings only the dynamic step reads (a kinematic close is the same without them).
-    DYNAMIC_ONLY = ("breakaway", "breakaway_force_n")
-
-    def __post_init__(self) -> None:
-        limits.bounded("wrist_offset_m", self.wrist_offset_m, 0.0, limits.MAX_REACH_M)
-        limits.positive("reach_m", self.reach_m, limits.MAX_REACH_M)
-        limits.positive("breakaway_force_n", self.breakaway_force_n, limits.MAX_BREAKAWAY_FORCE_N)
-
-    @property
-    def breakaway_limit_n(self) -> float:
-        """The proximal-link force that breaks away [N]: breakaway_force_n, infinite when off."""
-        return self.breakaway_force_n if self.breakaway else math.inf
 
 
 class HandSimulator:
