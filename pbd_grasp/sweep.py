@@ -27,7 +27,7 @@ from typing import Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
-from pbd_grasp import experience
+from pbd_grasp import experience, sim_settings
 from pbd_grasp.early_stop import EarlyStop
 from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
 from pbd_grasp.vocabulary import (
@@ -66,7 +66,13 @@ class GraspJob:
     each attempt (one database row each; () = one attempt without retraction); object_pose: true
     pose on the table; error: believed pose minus true pose (x [m], y [m], phi [rad]), the pose error
     the hand plans with; purpose: 'learn' or an experiment name; source_id: the learned row an
-    experiment re-runs; seed: the job's own random seed.
+    experiment re-runs; seed: the job's own random seed; sim: overrides of the simulator's
+    default settings, (name, value) pairs of SimParams fields (pbd_grasp.sim_settings); settings
+    (derived): the job's settings where they differ from sim_settings.REFERENCE, what it runs with,
+    its key holds and its rows store (sim_params); fixed_hand: the hand is placed for the believed
+    pose and does not re-approach the object where it stands (HandSimulator.place_hand; paper Fig.
+    10). settings and fixed_hand enter the key only when not empty / set, so jobs of the reference
+    model keep the keys of databases made before the two existed.
     """
 
     object_name: str
@@ -81,6 +87,9 @@ class GraspJob:
     source_id: int | None = None
     seed: int = 0
     early_stop: bool = False
+    sim: tuple = ()
+    fixed_hand: bool = False
+    settings: tuple = field(init=False, compare=False)
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -91,7 +100,11 @@ class GraspJob:
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
         object.__setattr__(self, "retractions_m", retractions)
-        identity = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name != "key"]
+        object.__setattr__(self, "sim", sim_settings.checked(self.sim))
+        object.__setattr__(self, "settings", sim_settings.overrides(self.sim, self.mode))
+        identity = [(f.name, self.settings if f.name == "sim" else getattr(self, f.name)) for f in fields(self)
+                    if f.name not in ("key", "settings")
+                    and not (f.name == "sim" and not self.settings or f.name == "fixed_hand" and not self.fixed_hand)]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
         object.__setattr__(self, "key", digest)
 
@@ -103,16 +116,18 @@ class GraspJob:
         return TablePose(p.x + e.x, p.y + e.y, p.phi + e.phi)
 
 
-@lru_cache(maxsize=2)
-def _simulator(object_name: str, variant: str):
-    """One simulator per (object, variant) and process, reused (reset) by every job there."""
+@lru_cache(maxsize=4)
+def _simulator(object_name: str, variant: str, settings: tuple = ()):
+    """One simulator per (object, variant, settings: GraspJob.settings) and process, reused (reset) by
+    every job there."""
     from pbd_grasp.sim.simulator import HandSimulator
 
-    return HandSimulator([ObjectPlacement(object_name, TablePose(0.0, 0.0))], variant, object_name)
+    return HandSimulator([ObjectPlacement(object_name, TablePose(0.0, 0.0))], variant, object_name,
+                         params=sim_settings.params_of(settings))
 
 
 @lru_cache(maxsize=1)
-def _controller():
+def process_controller():
     """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
     episode by pbd_grasp.execution)."""
     from pbd_grasp.control import ControllerParams, HybridController
@@ -127,7 +142,8 @@ def _dynamic(sim, job: GraspJob, retraction_m: float) -> GraspOutcome:
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
     rules = EarlyStop() if job.early_stop else None
-    return run_episode(sim, plan.with_retraction(retraction_m), controller=_controller(), early_stop=rules)[0]
+    return run_episode(sim, plan.with_retraction(retraction_m), controller=process_controller(), early_stop=rules,
+                       fixed_hand=job.fixed_hand)[0]
 
 
 def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
@@ -136,7 +152,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
     Kinematic jobs place the hand once and then, per attempt, retract it further (to the attempt's
     total retraction) and close the fingers from the preshape again; dynamic attempts each run a
     whole episode from a fresh scene."""
-    sim = _simulator(job.object_name, job.variant)
+    sim = _simulator(job.object_name, job.variant, job.settings)
     scene = [ObjectPlacement(job.object_name, job.object_pose)]
     results = []
     if job.mode == DYNAMIC:
@@ -146,7 +162,7 @@ def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
         return results
     start = time.perf_counter()
     sim.reset(scene, job.variant, job.object_name)
-    placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose())
+    placed = sim.place_hand(job.approach, job.scheme.preshape_rad, job.believed_pose(), job.fixed_hand)
     if placed != PLACED:
         wall = time.perf_counter() - start
         return [(r, GraspOutcome(outcome=placed, wall_time_s=wall))
@@ -182,7 +198,7 @@ def run_job(job: GraspJob) -> list[dict]:
                "theta_rad": a.theta, "phi_rad": a.phi, "psi_rad": a.psi, "standoff_m": a.standoff,
                "retraction_m": retraction_m, "object_x_m": p.x, "object_y_m": p.y,
                "object_phi_rad": p.phi, "error_x_m": e.x, "error_y_m": e.y, "error_phi_rad": e.phi,
-               "seed": job.seed}
+               "seed": job.seed, "sim_params": experience.sim_params_text(job.settings)}
         row.update(experience.outcome_row(outcome, s.strategy))
         rows.append(row)
     return rows
@@ -333,15 +349,17 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
 
 def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
                approaches: Iterable[Approach], settings: dict,
-               mapping_path: str | Path | None = None, early_stop: bool = False) -> list[GraspJob]:
+               mapping_path: str | Path | None = None, early_stop: bool = False,
+               sim: tuple = ()) -> list[GraspJob]:
     """The learning jobs of one (object, variant, Barrett grasp, mode): one job per approach.
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
-    another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used)."""
+    another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used);
+    sim: simulator overrides (GraspJob.sim)."""
     scheme = barrett_scheme(grasp, mapping_path)
     retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
     return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
                      seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a),
-                     early_stop=early_stop and mode == DYNAMIC)
+                     early_stop=early_stop and mode == DYNAMIC, sim=sim)
             for a in approaches]

@@ -16,7 +16,8 @@ def row(key, theta, outcome, eps=0.0, vol=0.0, strategy="power", grasp="wrap", p
          "object": "rice_box", "variant": variant, "grasp": grasp, "strategy": strategy,
          "mode": mode, "theta_rad": theta, "phi_rad": 0.5, "psi_rad": 0.25, "standoff_m": 0.25,
          "retraction_m": 0.0, "object_x_m": 0.0, "object_y_m": 0.0, "object_phi_rad": 0.0,
-         "error_x_m": 0.0, "error_y_m": 0.0, "error_phi_rad": 0.0, "seed": 1, "code_version": "t"}
+         "error_x_m": 0.0, "error_y_m": 0.0, "error_phi_rad": 0.0, "seed": 1, "sim_params": "",
+         "code_version": "t"}
     contacts = Contacts(np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)), np.full(2, 1.0), ("a", "b"),
                         np.array([1.0, 2.0]))
     r.update(X.outcome_row(GraspOutcome(outcome, epsilon_l1=eps, volume_l1=vol,
@@ -136,3 +137,46 @@ def test_default_path_honours_the_environment(tmp_path, monkeypatch):
     monkeypatch.delenv("PBD_GRASP_EXPERIENCE_DB")
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
     assert X.default_db_path() == tmp_path / "pbd_grasp" / "experience.sqlite"
+
+
+def test_ranked_approaches_lists_the_top_n_and_robustness_counts_own_mode_and_settings_only(db):
+    path, ids = db
+    assert [b["source_id"] for b in X.ranked_approaches(path, "rice_box", "wrap", "primitive", count=5)] == ids[:2]
+    assert [b["source_id"] for b in X.ranked_approaches(path, "rice_box", "wrap", count=1)] == [ids[4]]
+    conn = X.connect(path)
+    # Row a fails every dynamic trial but survives its kinematic ones and those of another simulator: only
+    # trials in its own mode and settings count.
+    trials = [row(f"k{i}", 0.1, FORCE_CLOSURE, purpose=X.POSITION_ERROR, source_id=ids[0]) for i in range(3)]
+    trials += [row(f"d{i}", 0.1, FAILED, purpose=X.POSITION_ERROR, source_id=ids[0], mode="dynamic")
+               for i in range(3)]
+    other = row("s", 0.1, FAILED, purpose=X.POSITION_ERROR, source_id=ids[1])
+    other["sim_params"] = X.sim_params_text((("breakaway", False),))
+    X.insert_rows(conn, trials + [other])
+    conn.close()
+    best = X.best_approach(path, "rice_box", "wrap", "primitive", robust=True)
+    assert (best["source_id"], best["robustness"], best["trials"]) == (ids[0], 1.0, 3)
+    # Rows learned with other simulator settings are their own experience.
+    assert X.best_approach(path, "rice_box", "wrap", sim_params='{"breakaway": false}') is None
+    with pytest.raises(ValueError, match="count"):
+        X.ranked_approaches(path, "rice_box", "wrap", count=0)
+
+
+def test_a_database_made_before_sim_params_is_migrated(tmp_path):
+    path = tmp_path / "old.sqlite"
+    with sqlite3.connect(path) as conn:
+        conn.executescript(X.SCHEMA.replace("    sim_params TEXT NOT NULL DEFAULT '',  -- JSON of the simulator "
+                                            "settings that differ from the defaults\n", ""))
+        assert "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}
+    conn = X.connect(path)
+    X.insert_rows(conn, [row("a", 0.1, FORCE_CLOSURE, eps=0.3)])
+    conn.close()
+    assert X.best_approach(path, "rice_box", "wrap")["sim_params"] == ""
+
+
+def test_an_approach_learned_twice_is_ranked_once(db):
+    path, ids = db
+    conn = X.connect(path)
+    (again,) = X.insert_rows(conn, [row("a2", 0.1, FORCE_CLOSURE, eps=0.30)])  # row a, learned again
+    conn.close()
+    ranked = X.ranked_approaches(path, "rice_box", "wrap", "primitive", count=3)
+    assert [b["source_id"] for b in ranked] == ids[:2] and again not in [b["source_id"] for b in ranked]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pbd_grasp.resources import share_path
-from pbd_grasp.sim import HandSimulator
+from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.sim.scene import table_to_world
 from pbd_grasp.vocabulary import JOINT_NAMES, OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose
 
@@ -62,7 +62,7 @@ def test_distal_follows_one_third_of_proximal_while_free():
 
 def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
     # The open hand from the side onto the rice box's wide face: the proximal links land on the face.
-    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))], params=SimParams(breakaway=True))
     assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
     history = [sim.step(np.array([0.0, 0.3, 0.3, 0.3])).joint_positions_rad for _ in range(1500)]
     q_mid, q_end = history[700], history[-1]
@@ -74,6 +74,29 @@ def test_breakaway_lets_the_distal_close_on_once_the_proximal_is_blocked():
         state = sim.step(np.array([0.0, -0.3, -0.3, -0.3]))
     q = state.joint_positions_rad
     np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=5e-3)
+
+
+def test_without_breakaway_the_distal_keeps_a_third_of_the_proximal_at_any_force():
+    # As above, but breakaway off (the default, the paper's model): the 1:3 relation stays.
+    assert SimParams().breakaway is False
+    sim = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))])
+    assert sim.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4)) == PLACED
+    pressed = 0.0
+    for _ in range(1500):
+        q = sim.step(np.array([0.0, 0.3, 0.3, 0.3])).joint_positions_rad
+        pressed = max(pressed, float(sim.data.sensordata[3:6].max()))
+    assert pressed > 2 * sim.params.breakaway_force_n  # pressed well past the breakaway force
+    np.testing.assert_allclose(q[[2, 4, 6]], q[[1, 3, 5]] / 3, atol=5e-3)
+    # The kinematic close is GraspIt!'s auto-grasp, whose Barrett fingers break away either way.
+    closes = []
+    for breakaway in (True, False):
+        kin = HandSimulator([ObjectPlacement("rice_box", TablePose(0.0, 0.0))],
+                            params=SimParams(breakaway=breakaway))
+        kin.place_hand(Approach(np.pi / 2, np.pi / 2, 0.0, 0.25), np.zeros(4))
+        kin.kinematic_close(np.zeros(4))
+        closes.append(kin.state().joint_positions_rad)
+    np.testing.assert_array_equal(closes[0], closes[1])
+    assert np.any(closes[1][[2, 4, 6]] > closes[1][[1, 3, 5]] / 3 + 0.05)  # a distal closed on past 1:3
 
 
 def test_a_known_weight_on_a_pad_reads_m_g_within_5_percent():
