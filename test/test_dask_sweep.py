@@ -76,6 +76,7 @@ def pool_reference(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["kinematic", "dynamic"])
 def test_a_local_cluster_of_two_workers_gives_exactly_the_rows_of_the_process_pool(local2, mode, tmp_path):
     jobs = jobs_for(mode)  # 27 approaches
+    built_before = local2.client.run(lambda: sweep._simulator.cache_info().misses)
     pool = sweep.run_sweep(jobs, tmp_path / "pool.sqlite", workers=2, progress=False)
     assert local2.slots() == 2 and len(local2.threads()) == 2
     # One job per task, and four per task: the grouping changes nothing either.
@@ -88,10 +89,11 @@ def test_a_local_cluster_of_two_workers_gives_exactly_the_rows_of_the_process_po
     assert len(rows) == (27 * 6 if mode == "kinematic" else 27)
     assert pool.counts["force_closure"] > 0 and pool.counts["discarded_table"] > 0
     # A task is its jobs' parameters (about 2 kB for the largest one), never a simulator: that is built
-    # once per worker process and reused by every later job there.
+    # once per worker process (per simulator setting: kinematic and dynamic jobs differ) and reused by
+    # every later job there.
     assert len(pickle.dumps((local2.expected, tuple(jobs[:cluster.MAX_BATCH])))) < 4096
-    cached = local2.client.run(lambda: sweep._simulator.cache_info().misses)
-    assert set(cached.values()) == {1}
+    built = local2.client.run(lambda: sweep._simulator.cache_info().misses)
+    assert {worker: n - built_before.get(worker, 0) for worker, n in built.items()} == dict.fromkeys(built, 1)
 
 
 def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(local2, pool_reference, tmp_path):

@@ -116,8 +116,8 @@ def _episode(approach: Approach, params, early_stop):
 
 
 @pytest.mark.parametrize("approach, outcome", [(Approach(math.pi / 2, 0.0, 0.0), FORCE_CLOSURE),
-                                               (Approach(math.pi / 2, 0.5, 0.0), FAILED)],
-                         ids=["side_force_closure", "tilted_failed"])
+                                               (Approach(0.8, 0.8, 0.0), FAILED)],
+                         ids=["side_force_closure", "oblique_failed"])
 def test_a_real_episode_stopped_early_gives_the_outcome_and_quality_of_the_whole_5_s(approach, outcome, params):
     full = _episode(approach, params, None)
     assert full.outcome == outcome
