@@ -94,3 +94,25 @@ def test_a_permitted_node_runs_every_thread_under_sched_fifo(launch_node):
     assert policies[node.popen.pid] == ("SCHED_FIFO", 40)  # the main thread: the lane
     assert set(policies.values()) <= {("SCHED_FIFO", 40), ("SCHED_FIFO", 41)}
     assert sum(p == ("SCHED_FIFO", 41) for p in policies.values()) >= 2  # Fast DDS's threads
+
+
+def test_the_competing_load_of_bench_loop_runs_at_normal_priority_even_from_a_real_time_process():
+    """Otherwise `bench loop --rt on --loads loaded` starves every other process (found: its node never
+    started within 30 s)."""
+    if not _permitted():
+        pytest.skip("this process may not use SCHED_FIFO")
+    from pbd_grasp.bench.loop import competing_load
+
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    try:
+        load = competing_load(5.0)
+    finally:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        time.sleep(0.3)  # chrt has exec'd the busy loop by now
+        assert [policy_of(p.pid) for p in load] == [("SCHED_OTHER", 0)] * len(load)
+        assert all(p.poll() is None for p in load)
+    finally:
+        for p in load:
+            p.kill()
+            p.wait()

@@ -122,9 +122,10 @@ def _loop(peer, sim, seconds: float, realtime: bool, clock: bool) -> tuple[dict,
 
 
 def competing_load(seconds: float) -> list[subprocess.Popen]:
-    """One CPU-bound process per core at normal priority, ending on its own after `seconds` [s]."""
+    """One CPU-bound process per core at normal priority (SCHED_OTHER even when started from a
+    real-time process, which children otherwise inherit), ending on its own after `seconds` [s]."""
     code = f"import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() < end:\n    pass\n"
-    return [subprocess.Popen([sys.executable, "-c", code]) for _ in range(os.cpu_count() or 1)]
+    return [subprocess.Popen(["chrt", "--other", "0", sys.executable, "-c", code]) for _ in range(os.cpu_count() or 1)]
 
 
 def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:

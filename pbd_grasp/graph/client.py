@@ -230,7 +230,7 @@ class GraphClient:
         try:
             self.spin_until(done, timeout_s, what)
         except GraphTimeout:
-            raise GraphTimeout(f"{what} not up after {timeout_s:g} s: {sorted(left)}") from None
+            raise GraphTimeout(f"{what} {sorted(left)} not up after {timeout_s:g} s") from None
 
 
 def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None,
