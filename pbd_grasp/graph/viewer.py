@@ -45,7 +45,10 @@ class LiveViewer:
         params = {"port": self.port} | ({} if max_rate_hz is None else {"max_rate_hz": float(max_rate_hz)})
         self.bridge: NodeProcess = launcher.start("foxglove_bridge", params, name=name)
         self._env = dict(launcher.env if launcher.env is not None else os.environ)
-        self._log = open(launcher.log_dir / "foxglove_client.log", "w+")
+        # The client writes to its own append-mode descriptor; this process reads the file by path (a
+        # shared file offset, seeked here while the client writes, garbled the log).
+        self._log_path = launcher.log_dir / "foxglove_client.log"
+        self._log = open(self._log_path, "a")
         self.client = subprocess.Popen(
             [sys.executable, "-m", "pbd_grasp.viz.foxglove_client", "--url", f"ws://127.0.0.1:{self.port}",
              "--seconds", "86400"], stdout=self._log, stderr=subprocess.STDOUT, env=self._env)
@@ -60,8 +63,8 @@ class LiveViewer:
                 time.sleep(0.5)
                 self.client = subprocess.Popen(self.client.args, stdout=self._log, stderr=subprocess.STDOUT,
                                                env=self._env)
-            self._log.seek(0)
-            counts = [int(line.split()[1]) for line in self._log.read().splitlines() if line.startswith("SUBSCRIBED")]
+            counts = [int(line.split()[1]) for line in self._log_path.read_text().splitlines()
+                      if line.startswith("SUBSCRIBED")]
             self.subscribed = max(counts, default=0)
             if self.subscribed >= topics:
                 return self.subscribed
@@ -84,7 +87,6 @@ class LiveViewer:
                 self.client.wait(10.0)
             except subprocess.TimeoutExpired:
                 self.client.kill()
-        self._log.seek(0)
-        lines = [line for line in self._log.read().splitlines() if line.startswith("{")]
         self._log.close()
+        lines = [line for line in self._log_path.read_text().splitlines() if line.startswith("{")]
         return json.loads(lines[-1]) if lines else {}

@@ -10,7 +10,10 @@ slows the cell down: best-effort readers (a reliable writer never waits for or r
 bridge), except on topics whose every publisher is reliable transient-local (plans, detections,
 episodes: the latest ones reach a viewer that joins late), messages taken from one rcl wait set
 (pbd_grasp.ros.lockstep_io.FastLane, not the executor's per-message wait-set rebuild), and at most
-max_rate_hz messages per topic forwarded. Parameters: config/foxglove_bridge.yaml.
+max_rate_hz messages per topic forwarded. With a max rate the bridge does not wake per message: every
+1/max_rate_hz it takes the newest message of each topic from depth-1 readers (DDS drops the older ones
+without Python seeing them: taking every message of the four 1 kHz streams cost the bridge ~36 % of a
+core, which the 1 kHz lane lost on a 2-core machine). Parameters: config/foxglove_bridge.yaml.
 """
 from __future__ import annotations
 
@@ -31,14 +34,14 @@ IDLE_WAIT_S = 0.05  # no subscription: the executor's wait [s]
 LANE_WAIT_S = 0.01  # with subscriptions: the longest wait on them [s]
 
 
-def bridge_qos(publishers) -> QoSProfile:
+def bridge_qos(publishers, depth: int = 10) -> QoSProfile:
     """The reader for a topic's publishers (rclpy TopicEndpointInfo): reliable transient-local depth 1
     if every one is reliable transient-local (the latest message reaches a late viewer), else
-    best-effort volatile depth 10 (the writers never wait for the bridge)."""
+    best-effort volatile of `depth` (the writers never wait for the bridge)."""
     latched = bool(publishers) and all(
         p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
         and p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 10,
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1 if latched else depth,
                       reliability=ReliabilityPolicy.RELIABLE if latched else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
@@ -88,7 +91,8 @@ class FoxgloveBridgeNode(CellNode):
             if wanted and topic in self.types and topic not in self.subscriptions_by_topic:
                 self.subscriptions_by_topic[topic] = self.create_subscription(
                     message_class(self.types[topic]), topic, self._forwarder(topic),
-                    bridge_qos(self.get_publishers_info_by_topic(topic)), raw=True)
+                    bridge_qos(self.get_publishers_info_by_topic(topic), 1 if self.p["max_rate_hz"] else 10),
+                    raw=True)
                 self.lane_changed = True
             elif not wanted:
                 self._unsubscribe(topic)
@@ -115,17 +119,25 @@ class FoxgloveBridgeNode(CellNode):
 
 def _lane_spin(node: FoxgloveBridgeNode, executor):
     """With no subscription the executor waits; with some, a FastLane (no busy polling) takes their
-    messages from one wait set and polls the executor (timers, subscription changes) every 10 ms."""
+    messages from one wait set and polls the executor (timers, subscription changes) every 10 ms:
+    as they come without a max rate, else once every 1/max_rate_hz (the newest of each topic)."""
     lane = None
+    period_s = 1.0 / node.p["max_rate_hz"] if node.p["max_rate_hz"] else 0.0
+    next_take = time.monotonic()
 
     def spin() -> None:
-        nonlocal lane
+        nonlocal lane, next_take
         if node.lane_changed:
             subs = list(node.subscriptions_by_topic.values())
             lane = FastLane(subs, executor, spin_s=0.0) if subs else None
             node.lane_changed = False
         if lane is None:
             executor.spin_once(timeout_sec=IDLE_WAIT_S)
+        elif (left := next_take - time.monotonic()) > 0.0:
+            time.sleep(min(left, IDLE_WAIT_S))
+        elif period_s:
+            next_take = max(next_take + period_s, time.monotonic())
+            lane.spin_once(0.0)  # and the executor, every 10 ms at most
         else:
             lane.spin_once(LANE_WAIT_S)
 
