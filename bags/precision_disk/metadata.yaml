@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 7857244091
+    nanoseconds: 8669983694
   starting_time:
-    nanoseconds_since_epoch: 1797086312162204535
-  message_count: 2200
+    nanoseconds_since_epoch: 1797451939659224604
+  message_count: 2357
   topics_with_message_count:
   - topic_metadata:
       name: /demo/phase
@@ -51,50 +51,6 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_4bbc53884195e9340cbba8c48f36f4728d438f1ce4dc5d6cd7fc0b57649158e5
     message_count: 1
-  - topic_metadata:
-      name: /demo/event
-      type: pbd_grasp_msgs/msg/DemonstrationEvent
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_19cff20e715bbddaeddf0d44202910918cab1e99a202653cb84c3b2e45bc13cc
-    message_count: 1
-  - topic_metadata:
-      name: /objects/detections
-      type: pbd_grasp_msgs/msg/ObjectDetectionArray
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_fc878506548f9066e668e9588e9371f7f159076dcf1bce75295fca64764ab5b0
-    message_count: 2
   - topic_metadata:
       name: /grasp/human
       type: pbd_grasp_msgs/msg/HumanGrasp
@@ -162,6 +118,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
     message_count: 11
   - topic_metadata:
+      name: /demo/event
+      type: pbd_grasp_msgs/msg/DemonstrationEvent
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_19cff20e715bbddaeddf0d44202910918cab1e99a202653cb84c3b2e45bc13cc
+    message_count: 1
+  - topic_metadata:
       name: /glove/ground_truth
       type: pbd_grasp_msgs/msg/HumanGrasp
       serialization_format: cdr
@@ -204,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 1085
+    message_count: 1157
   - topic_metadata:
       name: /glove/tracker/wrist
       type: geometry_msgs/msg/PoseStamped
@@ -226,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-    message_count: 1085
+    message_count: 1157
   - topic_metadata:
       name: /grasp/result
       type: pbd_grasp_msgs/msg/GraspResult
@@ -249,6 +227,65 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_6352ecf548a745c4a265d9294e30bb22a3b1360ba8c5280c503db3ebdf75beed
     message_count: 0
+  - topic_metadata:
+      name: /objects/detections
+      type: pbd_grasp_msgs/msg/ObjectDetectionArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_fc878506548f9066e668e9588e9371f7f159076dcf1bce75295fca64764ab5b0
+    message_count: 2
+  - topic_metadata:
+      name: /scene/markers
+      type: visualization_msgs/msg/MarkerArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      - history: unknown
+        depth: 0
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+    message_count: 13
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -256,9 +293,9 @@ rosbag2_bagfile_information:
   files:
   - path: bag_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797086312162204535
+      nanoseconds_since_epoch: 1797451939659224604
     duration:
-      nanoseconds: 7857244091
-    message_count: 2200
+      nanoseconds: 8669983694
+    message_count: 2357
   custom_data: null
   ros_distro: jazzy
