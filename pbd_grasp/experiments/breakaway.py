@@ -11,7 +11,6 @@ own top approaches.
 """
 from __future__ import annotations
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.experiments import common, counts, fig9
 from pbd_grasp.sim_settings import SimParams
 from pbd_grasp.vocabulary import DYNAMIC, FAILED, FORCE_CLOSURE, SIMULATION_ERROR
@@ -22,11 +21,7 @@ MODELS = (("breakaway on (the BH8-280's TorqueSwitch)", (("breakaway", True),)),
 
 
 def add_arguments(p) -> None:
-    common.add_common_arguments(p)
-    p.add_argument("--top", type=_args.count(1, 10_000), default=20,
-                   help="top dynamic approaches of the Fig. 9 protocol")
-    p.add_argument("--trials", type=_args.count(1, 10_000), default=20, help="random directions per distance")
-    p.add_argument("--distances-cm", type=_args.number(0.0, 50.0), nargs="+", default=[0, 1, 2, 3, 4])
+    fig9.add_protocol_arguments(p)
 
 
 def run(args) -> dict:

@@ -32,12 +32,17 @@ CLAIM = ("\"Dynamic simulation and the controller previously outlined yields sig
          "than using purely kinematic simulation (Fig. 9)\" (section 5.2).")
 
 
-def add_arguments(p) -> None:
+def add_protocol_arguments(p) -> None:
+    """The protocol's options (also of `evaluate breakaway`): N, trials, distances."""
     common.add_common_arguments(p)
     p.add_argument("--top", type=_args.count(1, 10_000), default=20,
-                   help="number N of top dynamic approaches evaluated (issue: N >= 20)")
+                   help="number N of top dynamic approaches evaluated (20: enough for the Wilcoxon test)")
     p.add_argument("--trials", type=_args.count(1, 10_000), default=20, help="random directions per distance")
     p.add_argument("--distances-cm", type=_args.number(0.0, 50.0), nargs="+", default=[0, 1, 2, 3, 4])
+
+
+def add_arguments(p) -> None:
+    add_protocol_arguments(p)
     p.add_argument("--breakaway", choices=("on", "off"),
                    help="the dynamic step's TorqueSwitch (default: the simulator's, off: each finger's joints in the "
                         "fixed 1:3 relation)")

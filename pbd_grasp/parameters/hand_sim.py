@@ -1,7 +1,8 @@
 """Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml)."""
-from pbd_grasp import limits, realtime
-from pbd_grasp.lockstep import RT_PRIORITY, SPIN_S, PacerSettings
+from pbd_grasp import limits
+from pbd_grasp.lockstep import SPIN_S, PacerSettings
 from pbd_grasp.parameters import Parameter, Schema
+from pbd_grasp.parameters.lane import REALTIME
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 NEXT_EPISODE = " (takes effect at the next episode)"
@@ -28,10 +29,7 @@ SCHEMA = Schema("hand_sim", [
               "counted", "s", 0.0, 10.0, open_low=True, dynamic=True),
     Parameter("resend_s", 0.02, "re-send the current state this often while its command is missing "
               "(< tick_timeout_s)", "s", 0.0, 10.0, open_low=True, dynamic=True),
-    Parameter("rt_priority", RT_PRIORITY, "SCHED_FIFO priority of the node's threads (the middleware's one above); "
-              "0 = normal scheduling. Refused without CAP_SYS_NICE or RLIMIT_RTPRIO: then logged once",
-              "", 0, realtime.MAX_PRIORITY - 1),
-    Parameter("lock_memory", True, "with rt_priority: lock the process's memory (mlockall), no page faults"),
+    *REALTIME,
     Parameter("spin_s", SPIN_S, "busy-poll this long for a command before blocking (0: block at once)",
               "s", 0.0, 0.01, dynamic=True),
     Parameter("camera_rate_hz", 1.0, "rate of /camera/image_raw while no episode runs (0 = off)", "Hz",

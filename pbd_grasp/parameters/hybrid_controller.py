@@ -3,10 +3,11 @@
 The law's parameters are those of pbd_grasp.control.ControllerParams (same names and defaults); the
 check across them builds one, so a singular T is refused like a negative gain.
 """
-from pbd_grasp import limits, realtime
+from pbd_grasp import limits
 from pbd_grasp.control.params import WATCHDOG_ACTIONS, ControllerParams
-from pbd_grasp.lockstep import RT_PRIORITY, SPIN_S
+from pbd_grasp.lockstep import SPIN_S
 from pbd_grasp.parameters import Parameter, Schema
+from pbd_grasp.parameters.lane import REALTIME
 
 _D = ControllerParams()
 NEXT_EPISODE = " (takes effect at the next episode)"
@@ -53,10 +54,7 @@ SCHEMA = Schema("hybrid_controller", [
               + NEXT_EPISODE, "N", 0.0, limits.MAX_FORCE_SETPOINT_N, open_low=True, dynamic=True),
     Parameter("status_rate_hz", 10.0, "rate of /controller/status and /diagnostics", "Hz", 0.0, 100.0,
               open_low=True, dynamic=True),
-    Parameter("rt_priority", RT_PRIORITY, "SCHED_FIFO priority of the node's threads (the middleware's one above); "
-              "0 = normal scheduling. Refused without CAP_SYS_NICE or RLIMIT_RTPRIO: then logged once",
-              "", 0, realtime.MAX_PRIORITY - 1),
-    Parameter("lock_memory", True, "with rt_priority: lock the process's memory (mlockall), no page faults"),
+    *REALTIME,
     Parameter("spin_s", SPIN_S, "busy-poll this long for the next state before blocking (0: block at once)",
               "s", 0.0, 0.01, dynamic=True),
     Parameter("episode_log_dir", "", "folder for a per-tick log of every episode, <plan_id>.npz ('' = none)",
