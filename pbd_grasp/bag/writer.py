@@ -224,13 +224,17 @@ class BagWriter:
         self._guarded(self._split)
 
     def _split(self) -> None:
+        self._finish_file()
+        self._open_file()
+
+    def _finish_file(self) -> None:
+        """Close the current file, count it among the finished ones and rewrite ``metadata.yaml``."""
         f = self._current()
         f.close()
         self._file = None
         self._done.append(f.info)
         self._file_counts.append(f.counts)
         self._write_metadata()
-        self._open_file()
 
     def _write_metadata(self) -> None:
         start, duration = span(self._done)
@@ -248,12 +252,7 @@ class BagWriter:
         self._guarded(self._close)
 
     def _close(self) -> None:
-        f = self._current()
-        f.close()
-        self._file = None
-        self._done.append(f.info)
-        self._file_counts.append(f.counts)
-        self._write_metadata()
+        self._finish_file()
         (self.path / RESERVE_FILE).unlink(missing_ok=True)
 
     def __enter__(self) -> BagWriter:
