@@ -242,6 +242,18 @@ class Connection:
         return f"dask scheduler {self.address}: {len(threads)} worker(s), {sum(threads.values())} thread(s)"
 
 
+class _DroppedConnections(logging.Filter):
+    """Drops tornado's report of a connection that broke under a callback (an OSError such as
+    distributed's CommClosedError, logged by 'tornado.application' with a traceback when the scheduler
+    goes away): SchedulerLost names the lost scheduler instead."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not (record.exc_info and isinstance(record.exc_info[1], OSError))
+
+
+logging.getLogger("tornado.application").addFilter(_DroppedConnections())
+
+
 @contextmanager
 def connect(scheduler: str, connect_timeout_s: float = CONNECT_TIMEOUT_S,
             workers_timeout_s: float = WORKERS_TIMEOUT_S) -> Iterator[Connection]:
