@@ -137,6 +137,7 @@ class GraphClient:
 
         def seen() -> bool:
             found.update(n for n, _ in self.node.get_node_names_and_namespaces() if n in wanted)
+            found.update(n for n in wanted if self._servers_named(n))
             return bool(found)
 
         try:
@@ -150,9 +151,15 @@ class GraphClient:
         this command's own nodes are up, for another cell that refuse_other_cell missed (discovery of a
         busy machine can take longer than its wait) or that started meanwhile."""
         seen = [n for n, _ in self.node.get_node_names_and_namespaces()]
-        twins = {n for n in set(names) if seen.count(n) > 1}
+        twins = {n for n in set(names) if max(seen.count(n), self._servers_named(n)) > 1}
         if twins:
             raise self._cell_running(twins, "running twice")
+
+    def _servers_named(self, name: str) -> int:
+        """How many nodes `name` serve their parameters (/<name>/get_parameters): a second count of the
+        nodes of that name, through the middleware's endpoint discovery rather than the node-name graph
+        (which missed a running hand_sim once while its endpoints were matched)."""
+        return self.node.count_services(f"/{name}/get_parameters")
 
     def _cell_running(self, names: set[str], how: str) -> CellRunning:
         return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
