@@ -2,6 +2,7 @@
 camera images over the service, and bad images logged while the node keeps running."""
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
@@ -115,7 +116,8 @@ def test_a_phase_stamped_in_the_future_is_refused_and_later_phases_still_give_th
     image(SCENE)
     graph.spin_for(1.0)
     log = process.log_path.read_text()
-    assert not detections and "phase 'before' dropped: stamped 99999" in log and "s in the future" in log
+    ahead = re.search(r"phase 'before' dropped: stamped ([0-9.]+) s in the future", log)
+    assert not detections and ahead and float(ahead.group(1)) == pytest.approx(1e6, abs=2.0), log
     phase(DemoPhase.BEFORE)
     image(SCENE)
     graph.spin_until(lambda: detections, 15.0, "the 'before' detections")
