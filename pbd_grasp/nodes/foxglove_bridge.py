@@ -133,13 +133,13 @@ def _lane_spin(node: FoxgloveBridgeNode, executor):
             node.lane_changed = False
         if lane is None:
             executor.spin_once(timeout_sec=IDLE_WAIT_S)
+        elif not period_s:
+            lane.spin_once(LANE_WAIT_S)
         elif (left := next_take - time.monotonic()) > 0.0:
             time.sleep(min(left, IDLE_WAIT_S))
-        elif period_s:
+        else:
             next_take = max(next_take + period_s, time.monotonic())
             lane.spin_once(0.0)  # and the executor, every 10 ms at most
-        else:
-            lane.spin_once(LANE_WAIT_S)
 
     return spin
 
