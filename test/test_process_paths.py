@@ -77,8 +77,17 @@ def nodes_of(command: Command, expected: int) -> dict[int, str]:
     return found
 
 
-def assert_all_stopped(nodes: dict[int, str]) -> None:
-    deadline = time.monotonic() + 5.0  # a zombie is reaped by its parent, which has just exited
+def demo_teaching(tmp_path: Path) -> tuple[Command, dict[int, str]]:
+    """A `pbd-grasp demo` whose teacher is demonstrating, and its 7 node processes {pid: command}."""
+    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo.wait_for_line("[3/6]")
+    return demo, nodes_of(demo, 7)
+
+
+def assert_all_stopped(nodes: dict[int, str], timeout_s: float = 5.0) -> None:
+    """Every node process gone within timeout_s [s] (by default: a zombie is reaped by its parent,
+    which has just exited)."""
+    deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and any(alive(pid) for pid in nodes):
         time.sleep(0.05)
     assert not [cmd for pid, cmd in nodes.items() if alive(pid)], "node processes left running"
@@ -91,9 +100,7 @@ def assert_finished_bag(bag: Path) -> None:
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp_path, ros_env, sig):
-    demo = Command("demo", "--out", str(tmp_path / "run"))
-    demo.wait_for_line("[3/6]")
-    nodes = nodes_of(demo, 7)
+    demo, nodes = demo_teaching(tmp_path)
     demo.process.send_signal(sig)
     assert demo.finish() == 128 + sig
     assert f"stopped by {signal.Signals(sig).name}" in demo.text("err") and "Traceback" not in demo.text()
@@ -102,22 +109,15 @@ def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp
 
 
 def test_a_demo_killed_with_sigkill_leaves_no_node_running_and_a_finished_bag(tmp_path, ros_env):
-    demo = Command("demo", "--out", str(tmp_path / "run"))
-    demo.wait_for_line("[3/6]")
-    nodes = nodes_of(demo, 7)
+    demo, nodes = demo_teaching(tmp_path)
     demo.process.kill()  # nothing of the command runs any more: the nodes learn it from the kernel
     assert demo.finish() == -signal.SIGKILL
-    deadline = time.monotonic() + 20.0  # each node stops as on Ctrl-C: the recorder finishes its bag
-    while time.monotonic() < deadline and any(alive(pid) for pid in nodes):
-        time.sleep(0.1)
-    assert not [cmd for pid, cmd in nodes.items() if alive(pid)], "node processes left running"
+    assert_all_stopped(nodes, 20.0)  # each node stops as on Ctrl-C: the recorder finishes its bag
     assert_finished_bag(tmp_path / "run" / "bag")
 
 
 def test_a_node_killed_mid_run_is_named_within_a_second(tmp_path, ros_env):
-    demo = Command("demo", "--out", str(tmp_path / "run"))
-    demo.wait_for_line("[3/6]")  # the teacher is demonstrating: the classifier is needed now
-    nodes = nodes_of(demo, 7)
+    demo, nodes = demo_teaching(tmp_path)  # the classifier is needed now
     victim = next(pid for pid, cmd in nodes.items() if "grasp_classifier" in cmd)
     os.kill(victim, signal.SIGKILL)
     killed_at = time.monotonic()
@@ -129,9 +129,7 @@ def test_a_node_killed_mid_run_is_named_within_a_second(tmp_path, ros_env):
 
 
 def test_a_stopped_recorder_is_named_and_its_bag_is_still_finished(tmp_path, ros_env):
-    demo = Command("demo", "--out", str(tmp_path / "run"))
-    demo.wait_for_line("[3/6]")
-    nodes = nodes_of(demo, 7)
+    demo, nodes = demo_teaching(tmp_path)
     os.kill(next(pid for pid, cmd in nodes.items() if "recorder" in cmd), signal.SIGSTOP)
     demo.wait_for_line("pbd-grasp demo: node 'recorder' hangs", 30.0)
     assert demo.finish() == 3
