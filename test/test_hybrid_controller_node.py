@@ -103,7 +103,7 @@ def test_a_state_stamped_in_the_far_future_mid_episode_is_rejected_and_the_episo
     from sensor_msgs.msg import JointState
 
     from pbd_grasp.ros.qos import EVENTS, LOCKSTEP
-    from pbd_grasp.vocabulary import JOINT_NAMES, TICK_NS, set_stamp
+    from pbd_grasp.vocabulary import JOINT_NAMES, TICK_NS, set_stamp, stamp_ns
 
     launch_node("hand_sim", {"camera_rate_hz": 0.0, "object_names": ["rice_box"], "object_poses": [0.0, 0.0, 0.0],
                              "realtime": True}, services=["/hand_sim/execute_grasp"])
@@ -118,7 +118,10 @@ def test_a_state_stamped_in_the_far_future_mid_episode_is_rejected_and_the_episo
                      object_pose=TablePose(), barrett_grasp="wrap", preshape=[0.0] * 4, gains=[0.0] * 4,
                      approach=ApproachVector(theta=math.pi / 2, standoff=0.25), strategy="power", duration=2.0)
     assert graph.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), 20.0).accepted
-    graph.spin_for(0.5)  # mid-episode (real time: 2 s)
+    # Mid-episode (real time: 2 s) for the controller: its plan may come after hand_sim's first states.
+    graph.spin_until(lambda: any(s.plan_id == "p_future" and s.ticks > 0 for s in status), 10.0,
+                     "the controller in the episode")
+    before = [s for s in status if s.plan_id == "p_future"][-1]
     future_tick = 10**9
     js = JointState(name=list(JOINT_NAMES), position=[0.0] * 7)
     set_stamp(js.header.stamp, future_tick * TICK_NS)
@@ -131,6 +134,11 @@ def test_a_state_stamped_in_the_far_future_mid_episode_is_rejected_and_the_episo
     graph.spin_until(lambda: any(s.plan_id == "p_future" and s.rejected_inputs >= 2 for s in status), 5.0,
                      "the rejection in the controller's status")
     # The controller answered the real states after the injection (it would have ignored every one of
-    # them had the bogus pair become its reference): the hand stepped on its commands, not on timeouts.
+    # them had the bogus pair become its reference): up to the episode's last tick, nearly every one.
+    def last_tick(s) -> int:
+        return stamp_ns(s.header.stamp) // TICK_NS
+
+    graph.spin_until(lambda: any(s.plan_id == "p_future" and last_tick(s) == 1999 for s in status), 5.0,
+                     "the controller's status after the episode's last tick (1999)")
     last = [s for s in status if s.plan_id == "p_future"][-1]
-    assert last.ticks >= 2000 - results[-1].timeouts - 1 and results[-1].timeouts < 1000
+    assert last.ticks - before.ticks >= 0.95 * (1999 - last_tick(before))

@@ -75,7 +75,7 @@ class HybridControllerNode(CellNode):
         self.state_subs = (
             self.create_subscription(JointState, "/hand/joint_states", self._on_joint_state, LOCKSTEP),
             self.create_subscription(TactileArray, "/hand/tactile", self._on_tactile, LOCKSTEP))
-        self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
+        self.plan_sub = self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
         self.create_subscription(GraspResult, "/grasp/result", self._on_result, EVENTS)
         self._status_timer = self.create_timer(1.0 / self.p["status_rate_hz"], self._publish_status)
         self.create_timer(min(0.01, self.params.watchdog_s / 4), self._check_watchdog)
@@ -273,18 +273,22 @@ class HybridControllerNode(CellNode):
 
 
 def _fast_lane_spin(node: HybridControllerNode, executor):
-    """During an episode the 1 kHz states through the fast lane; idle: plans, results, timers (a
-    state before the plan is still answered). SingleThreaded: the EventsExecutor of rclpy 7.1.6 left
-    ticks unanswered for seconds here."""
+    """During an episode the 1 kHz states through the fast lane, the rest at its slow period. Idle:
+    states and the plan are taken first (states that come before their plan are answered; behind
+    them in the executor's queue the plan waited 0.7 s under load), then one executor round for
+    results, timers and services. SingleThreaded: the EventsExecutor of rclpy 7.1.6 left ticks
+    unanswered for seconds here."""
     enable_realtime(node, node.p["rt_priority"], node.p["lock_memory"])
     lane = FastLane(node.state_subs, executor, spin_s=node.p["spin_s"])
+    idle_lane = FastLane((*node.state_subs, node.plan_sub), executor, spin_s=0.0)
 
     def spin() -> None:
         if node.episode_active:
             lane.spin_once(SLOW_PERIOD_S)
         else:
             lane.spin_s = node.p["spin_s"]
-            executor.spin_once(timeout_sec=0.05)
+            if not idle_lane.drain():
+                executor.spin_once(timeout_sec=0.05)
 
     return spin
 

@@ -78,7 +78,7 @@ class FastLane:
         """
         if paced:
             self._poll_executor()
-        handled = self._drain_all()
+        handled = self.drain()
         if not handled:
             now = time.perf_counter()
             deadline = now + timeout_s
@@ -100,7 +100,7 @@ class FastLane:
         handled = 0
         while not handled and time.perf_counter() < until_s:
             _yield()
-            handled = self._drain_all()
+            handled = self.drain()
         return handled
 
     def _block(self, timeout_s: float) -> int:
@@ -110,7 +110,7 @@ class FastLane:
         rcl.wait(self._wait_set, self._context, self._subs, timeout_s)
         if not self._context.ok():
             raise ExternalShutdownException()
-        return self._drain_all()
+        return self.drain()
 
     def _poll_executor(self) -> None:
         """One non-blocking executor round when slow_period_s has passed since the last one."""
@@ -119,7 +119,7 @@ class FastLane:
             self._last_poll = now
             self._executor.spin_once(timeout_sec=0)
 
-    def _drain_all(self) -> int:
+    def drain(self) -> int:
         """Take and handle queued messages, one per subscription per round (round robin: the
         arrival order of a state pair published as joint states, tactile, joint states, ...), until
         a round finds none; how many."""
