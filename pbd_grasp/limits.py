@@ -79,8 +79,13 @@ def angle(name: str, value) -> float:
 def stamp(stamp) -> str:
     """'' for a well-formed builtin_interfaces/Time (0 <= nanosec < 1e9), else why it is not (such a
     stamp would convert to seconds other than it says)."""
-    if not 0 <= stamp.nanosec < 1_000_000_000:
-        return f"time stamp {stamp.sec} s {stamp.nanosec} ns is malformed (nanosec must be < 1e9)"
+    return stamp_parts(stamp.sec, stamp.nanosec)
+
+
+def stamp_parts(sec: int, nanosec: int) -> str:
+    """`stamp` of a time stamp given as its two fields [s], [ns]."""
+    if not 0 <= nanosec < 1_000_000_000:
+        return f"time stamp {sec} s {nanosec} ns is malformed (nanosec must be < 1e9)"
     return ""
 
 

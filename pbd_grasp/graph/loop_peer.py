@@ -8,14 +8,14 @@ from __future__ import annotations
 import math
 import time
 
-from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, HandCommand
+from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan
 
 from pbd_grasp.graph.client import GraphClient, GraphTimeout
 from pbd_grasp.lockstep import SPIN_S
 from pbd_grasp.mapping import GraspScheme, PlannedGrasp
-from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
+from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import plan_message
-from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP
+from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import POWER, Approach, TablePose
 
 EPISODE_S = 600.0  # the benchmark's one long episode [s of simulated time]
@@ -41,7 +41,7 @@ class LockstepPeer:
         self.status = client.collect(ControllerStatus, "/controller/status", EVENTS)
         self.state_out = StatePublisher(node)
         self.plan_pub = node.create_publisher(GraspPlan, "/hand/episode", LATCHED)
-        self._cmd_sub = node.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
+        self._cmd_sub = command_subscription(node, self._on_command)
         self.lane = FastLane([self._cmd_sub], client.executor, spin_s=spin_s)
 
     def close(self) -> None:
@@ -52,8 +52,8 @@ class LockstepPeer:
         node.destroy_subscription(self._cmd_sub)
 
     def _on_command(self, msg) -> None:
-        if msg.plan_id != self.plan_id:
-            return  # an answer to an earlier episode
+        if msg is None or msg.plan_id != self.plan_id:
+            return  # undecodable, or an answer to an earlier episode
         self.command, self.command_time = msg, time.perf_counter()
         if self.keep_commands:
             self.commands.append((self.command_time, msg))

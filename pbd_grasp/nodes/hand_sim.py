@@ -32,14 +32,15 @@ from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp import limits, lockstep
+from pbd_grasp.cdr import LaneCommand
 from pbd_grasp.execution import approach_object
 from pbd_grasp.lockstep import Pacer, PacerSettings
 from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
 from pbd_grasp.parameters.hand_sim import SCHEMA
-from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher
+from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
 from pbd_grasp.ros.parameters import declare
-from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, LOCKSTEP, MARKERS, STATUS, reader
+from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, MARKERS, STATUS, reader
 from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.viz.cdr import encode_marker_array
 from pbd_grasp.viz.markers import MarkerClock, MarkerStream, SceneMarkers, plan_markers
@@ -95,7 +96,7 @@ class HandSimNode(CellNode):
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
         self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", MARKERS)
         self.create_subscription(ControllerStatus, "/controller/status", self._on_status, reader(STATUS))
-        self.cmd_sub = self.create_subscription(HandCommand, "/hand/effort_command", self._on_command, LOCKSTEP)
+        self.cmd_sub = command_subscription(self, self._on_command)
         self.create_service(ResetScene, "/hand_sim/reset_scene", self._reset_scene)
         self.create_service(MoveObject, "/hand_sim/move_object", self._move_object)
         self.create_service(PlaceHand, "/hand_sim/place_hand", self._place_hand)
@@ -254,7 +255,10 @@ class HandSimNode(CellNode):
         self.last_rejection = reason
         self._errors.error(f"effort command dropped ({self.rejected} so far), holding the last one: {reason}")
 
-    def _on_command(self, msg: HandCommand) -> None:
+    def _on_command(self, msg: HandCommand | LaneCommand | None) -> None:
+        if msg is None:
+            self._reject("bytes on /hand/effort_command that are no HandCommand")
+            return
         if self.plan is None or msg.plan_id != self.plan.plan_id:
             self.pacer.foreign_command()
             return

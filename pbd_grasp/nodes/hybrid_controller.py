@@ -18,13 +18,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import limits, lockstep
+from pbd_grasp import cdr, limits, lockstep
 from pbd_grasp.control import ControllerParams, HybridController
 from pbd_grasp.execution import EpisodeLog, controller_setup
 from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
 from pbd_grasp.nodes.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.parameters.hybrid_controller import SCHEMA
-from pbd_grasp.ros.lockstep_io import FastLane, doubles
+from pbd_grasp.ros.lockstep_io import FastLane, decode
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
@@ -32,13 +32,13 @@ from pbd_grasp.vocabulary import (
     ACTUATED_JOINTS,
     FAILED,
     HAND_DOF_NAMES,
+    JOINT_NAMES,
     NS_PER_S,
     PAD_NAMES,
     SETTLED,
     TICK_S,
     WATCHDOG,
     set_stamp,
-    stamp_ns,
 )
 
 TIMING_WINDOW = 2048  # update-time samples kept for p50/p99
@@ -67,14 +67,19 @@ class HybridControllerNode(CellNode):
         self._reported_phase = ""
         self._reported_rejections = 0
 
-        self._cmd_msg = HandCommand()
-        self._cmd_msg.joint_names = list(HAND_DOF_NAMES)
+        self._commands = cdr.CommandCodec(HAND_DOF_NAMES)
+        self._cmd_layout = self._commands.template("")
+        self._cmd_bytes = b""  # the last command sent (re-sent to a repeated state)
+        self._js_layout = cdr.joint_state(JOINT_NAMES)
+        self._js_of_layout = [JOINT_NAMES.index(j) for j in ACTUATED_JOINTS]
+        self._tac_layout = cdr.tactile(PAD_NAMES)
         self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
         self.status_pub = self.create_publisher(ControllerStatus, "/controller/status", STATUS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
         self.state_subs = (
-            self.create_subscription(JointState, "/hand/joint_states", self._on_joint_state, LOCKSTEP),
-            self.create_subscription(TactileArray, "/hand/tactile", self._on_tactile, LOCKSTEP))
+            self.create_subscription(JointState, "/hand/joint_states", self._on_joint_state_bytes, LOCKSTEP,
+                                     raw=True),
+            self.create_subscription(TactileArray, "/hand/tactile", self._on_tactile_bytes, LOCKSTEP, raw=True))
         self.plan_sub = self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
         self.create_subscription(GraspResult, "/grasp/result", self._on_result, EVENTS)
         self._status_timer = self.create_timer(1.0 / self.p["status_rate_hz"], self._publish_status)
@@ -99,7 +104,7 @@ class HybridControllerNode(CellNode):
         self.law.configure(params)
         self.law.reset(setpoints)
         self.plan_id = plan.plan_id
-        self._cmd_msg.plan_id = plan.plan_id
+        self._cmd_layout = self._commands.template(plan.plan_id)
         self.episode_active = True
         n_ticks = int(round(plan.duration / TICK_S)) if plan.duration > 0 else 0
         self.pairing.reset(n_ticks)
@@ -134,6 +139,33 @@ class HybridControllerNode(CellNode):
             self._log = None
 
     # ------------------------------------------------------------------ 1 kHz path
+    def _on_joint_state_bytes(self, data: bytes) -> None:
+        """hand_sim's layout (pbd_grasp.cdr) read directly, any other decoded by rclpy."""
+        fields = self._js_layout.unpack(data)
+        if fields is None:
+            msg = decode(data, JointState)
+            if msg is None:
+                self.law.reject(f"/hand/joint_states: {len(data)} bytes that are no JointState")
+            else:
+                self._on_joint_state(msg)
+            return
+        (sec, nanosec), pos = fields
+        idx = self._js_of_layout
+        self._joints(sec, nanosec, (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]]))
+
+    def _on_tactile_bytes(self, data: bytes) -> None:
+        """hand_sim's layout read directly, any other decoded by rclpy."""
+        fields = self._tac_layout.unpack(data)
+        if fields is None:
+            msg = decode(data, TactileArray)
+            if msg is None:
+                self.law.reject(f"/hand/tactile: {len(data)} bytes that are no TactileArray")
+            else:
+                self._on_tactile(msg)
+            return
+        (sec, nanosec), (tick,), force = fields
+        self._tactile_half(sec, nanosec, tick, force)
+
     def _on_joint_state(self, msg: JointState) -> None:
         names = msg.name
         if names != self._js_names and not self._index_joints(names):
@@ -142,12 +174,16 @@ class HybridControllerNode(CellNode):
         if len(pos) != len(names):
             self.law.reject("/hand/joint_states: position and name differ in length")
             return
-        stamp = msg.header.stamp
-        if stamp.nanosec >= NS_PER_S:  # malformed: it would read as another tick
-            self.law.reject(f"/hand/joint_states: {limits.stamp(stamp)}")
-            return
         idx = self._js_index
-        self._act(self.pairing.joints(stamp_ns(stamp), (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]])))
+        self._joints(msg.header.stamp.sec, msg.header.stamp.nanosec,
+                     (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]]))
+
+    def _joints(self, sec: int, nanosec: int, q) -> None:
+        """A joint-state half stamped sec s + nanosec ns: q = (spread, f1, f2, f3) [rad]."""
+        if nanosec >= NS_PER_S:  # malformed: it would read as another tick
+            self.law.reject(f"/hand/joint_states: {limits.stamp_parts(sec, nanosec)}")
+            return
+        self._act(self.pairing.joints(sec * NS_PER_S + nanosec, q))
 
     def _index_joints(self, names) -> bool:
         try:
@@ -167,17 +203,20 @@ class HybridControllerNode(CellNode):
         if pads != _PAD_NAMES and pads:  # named: in PAD_NAMES order; unnamed: by position
             self.law.reject(f"/hand/tactile: pad_names {list(pads)[:4]} are not {_PAD_NAMES}")
             return
-        stamp = msg.header.stamp
-        if stamp.nanosec >= NS_PER_S:
-            self.law.reject(f"/hand/tactile: {limits.stamp(stamp)}")
+        self._tactile_half(msg.header.stamp.sec, msg.header.stamp.nanosec, msg.tick, (force[0], force[1], force[2]))
+
+    def _tactile_half(self, sec: int, nanosec: int, tick: int, forces) -> None:
+        """A tactile half stamped sec s + nanosec ns, of tick `tick`: the 3 pad forces [N]."""
+        if nanosec >= NS_PER_S:
+            self.law.reject(f"/hand/tactile: {limits.stamp_parts(sec, nanosec)}")
             return
-        self._act(self.pairing.tactile_half(stamp_ns(stamp), msg.tick, (force[0], force[1], force[2])))
+        self._act(self.pairing.tactile_half(sec * NS_PER_S + nanosec, tick, forces))
 
     def _act(self, action: str) -> None:
         if action == lockstep.STEP:
             self._step()
         elif action == lockstep.REANSWER:  # a re-sent state: its command may have been lost
-            self.cmd_pub.publish(self._cmd_msg)
+            self.cmd_pub.publish(self._cmd_bytes)
 
     def _step(self) -> None:
         """A new pair is complete: step the law on it and answer its tick."""
@@ -198,11 +237,9 @@ class HybridControllerNode(CellNode):
             self._end_episode()  # hand_sim steps this last command, then evaluates
 
     def _publish_command(self, cmd: np.ndarray, tick: int) -> None:
-        msg = self._cmd_msg
-        set_stamp(msg.header.stamp, max(self.pairing.done_ns, 0))
-        msg.tick = tick
-        msg.effort = doubles(cmd)
-        self.cmd_pub.publish(msg)
+        """HandCommand of the episode's plan for `tick`: efforts cmd (4,) [N m], stamp = the last pair's."""
+        self._cmd_bytes = self._cmd_layout.pack(divmod(max(self.pairing.done_ns, 0), NS_PER_S), (tick,), cmd)
+        self.cmd_pub.publish(self._cmd_bytes)
 
     # ------------------------------------------------------------------ low rate
     def _check_watchdog(self) -> None:

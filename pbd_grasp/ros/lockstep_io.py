@@ -16,28 +16,30 @@ blocks: a reply that comes back within spin_s is taken without a wake-up. Measur
 bench loop`: lockstep ~1,600 -> ~2,600 steps/s at spin_s = 0.5 ms. Polling longer on two cores
 starves Fast DDS's receive threads (1 ms or more in both processes: fewer steps, not more).
 
-`StatePublisher` fills and publishes the per-tick /hand/joint_states and /hand/tactile (and /clock
-every `clock_every` ticks) from preallocated messages (stamp = tick x 1 ms of simulated time) and
-re-sends the last tick's state pair unchanged.
+`StatePublisher` publishes the per-tick /hand/joint_states and /hand/tactile (and /clock every
+`clock_every` ticks) as serialized bytes of pbd_grasp.cdr templates (stamp = tick x 1 ms of
+simulated time; rclpy's message conversion cost 3-4x more) and re-sends the last tick's state pair
+unchanged. The lane's readers take bytes too: `decode` is their rclpy fallback for bytes of another
+layout.
 """
 from __future__ import annotations
 
-import array
 import os
 import time
 from collections.abc import Callable, Sequence
 
-import numpy as np
 import rclpy
-from pbd_grasp_msgs.msg import TactileArray
+from pbd_grasp_msgs.msg import HandCommand, TactileArray
 from rclpy.executors import ExternalShutdownException
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from pbd_grasp import cdr
 from pbd_grasp.lockstep import SLOW_PERIOD_S, SPIN_S
 from pbd_grasp.ros import rcl
 from pbd_grasp.ros.qos import LOCKSTEP
-from pbd_grasp.vocabulary import JOINT_NAMES, PAD_NAMES, TICK_NS, set_stamp
+from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, TICK_NS
 
 _yield = os.sched_yield
 
@@ -156,11 +158,10 @@ class StatePublisher:
         self.clock_pub = node.create_publisher(Clock, "/clock", LOCKSTEP)
         self.js_pub = node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
         self.tac_pub = node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
-        self._clock = Clock()
-        self._js = JointState(name=list(joint_names))
-        self._tac = TactileArray(pad_names=list(pad_names))
-        self._tac.header = self._js.header
-        self._clock.clock = self._js.header.stamp
+        self._clock = cdr.clock()
+        self._js = cdr.joint_state(joint_names)
+        self._tac = cdr.tactile(pad_names)
+        self._js_bytes = self._tac_bytes = b""
         self.tick = -1  # last published tick
         self.published_wall_s = 0.0  # perf_counter of the last (re-)send [s]
         self.clock_every = 1  # /clock with every this many ticks' state (0 = none)
@@ -168,26 +169,37 @@ class StatePublisher:
     def publish(self, tick: int, positions_rad, tactile_n) -> None:
         """Publish tick's state: positions (len(joint_names),) [rad] and pad forces (len(pad_names),)
         [N], as numpy float64 arrays or sequences of floats; stamp = tick ms of simulated time."""
-        set_stamp(self._js.header.stamp, tick * TICK_NS)
-        self._js.position = doubles(positions_rad)
-        self._tac.tick = tick
-        self._tac.normal_force = doubles(tactile_n)
+        stamp = divmod(tick * TICK_NS, NS_PER_S)
+        self._js_bytes = self._js.pack(stamp, positions_rad)
+        self._tac_bytes = self._tac.pack(stamp, (tick,), tactile_n)
         self.tick = tick
         self.republish()
         if self.clock_every and tick % self.clock_every == 0:
-            self.clock_pub.publish(self._clock)
+            self.clock_pub.publish(self._clock.pack(stamp))
 
     def republish(self) -> None:
         """Send the last tick's state pair again (the controller answers a repeat again); the
         controller's pair first (it steps on the second), /clock (`publish`) after it."""
-        self.js_pub.publish(self._js)
-        self.tac_pub.publish(self._tac)
+        self.js_pub.publish(self._js_bytes)
+        self.tac_pub.publish(self._tac_bytes)
         self.published_wall_s = time.perf_counter()
 
 
-def doubles(values) -> array.array:
-    """array('d') of an ndarray (from its float64 bytes: the cheapest form for a float64[] field,
-    whose setter then only checks the type code) or of a sequence of floats."""
-    if isinstance(values, np.ndarray):
-        return array.array("d", values.astype(np.float64, copy=False).tobytes())
-    return array.array("d", values)
+def decode(data: bytes, msg_type):
+    """The message of type msg_type in serialized `data` (rclpy's decoder), None if undecodable."""
+    try:
+        return deserialize_message(data, msg_type)
+    except RuntimeError:  # rclpy's RMWError: "Fast CDR exception deserializing message"
+        return None
+
+
+def command_subscription(node, callback: Callable):
+    """Subscribe `node` to /hand/effort_command as bytes: the controller's own layout is read by
+    pbd_grasp.cdr (a cdr.LaneCommand), any other by rclpy (a HandCommand: the same field names);
+    callback(command) gets None for bytes that are no HandCommand."""
+    codec = cdr.CommandCodec(HAND_DOF_NAMES)
+
+    def read(data: bytes) -> None:
+        callback(codec.unpack(data) or decode(data, HandCommand))
+
+    return node.create_subscription(HandCommand, "/hand/effort_command", read, LOCKSTEP, raw=True)

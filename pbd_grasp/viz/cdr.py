@@ -16,9 +16,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from pbd_grasp.cdr import ENCAPSULATION, Writer
 from pbd_grasp.viz.markers import FRAME, MarkerSpec
 
-ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR_LE
 _STAMP = struct.Struct("<iI")
 _BODY = struct.Struct("<10d4f")  # pose (7), scale (3) [float64], colour (4) [float32]
 _U32 = struct.Struct("<I")
@@ -26,40 +26,11 @@ _U32 = struct.Struct("<I")
 _LIFETIME = b"\x00" * 9 + b"\x00" * 3
 
 
-class _Writer:
-    """Bytes with CDR alignment counted from `offset` (the position of the first byte)."""
-
-    def __init__(self, offset: int) -> None:
-        self.offset = offset
-        self.parts: list[bytes] = []
-
-    def align(self, size: int) -> None:
-        pad = -self.offset % size
-        if pad:
-            self.raw(b"\x00" * pad)
-
-    def raw(self, data: bytes) -> None:
-        self.parts.append(data)
-        self.offset += len(data)
-
-    def u32(self, value: int, fmt: str = "<I") -> None:
-        self.align(4)
-        self.raw(struct.pack(fmt, value))
-
-    def string(self, text: str) -> None:
-        data = text.encode() + b"\x00"
-        self.u32(len(data))
-        self.raw(data)
-
-    def bytes(self) -> bytes:
-        return b"".join(self.parts)
-
-
 @lru_cache(maxsize=4096)
 def _head(frame: str, ns: str, marker_id: int, kind: int, action: int, offset8: int) -> bytes:
     """frame_id .. action of a Marker whose frame_id starts at offset8 (mod 8), padded so that
     the pose that follows starts 8-aligned."""
-    w = _Writer(offset8)
+    w = Writer(offset8)
     w.string(frame)
     w.string(ns)
     w.u32(marker_id, "<i")
@@ -73,7 +44,7 @@ def _head(frame: str, ns: str, marker_id: int, kind: int, action: int, offset8: 
 def _tail(text: str) -> bytes:
     """texture_resource .. mesh_use_embedded_materials, starting 4-aligned (texture, uv coordinates,
     mesh all empty)."""
-    w = _Writer(4)
+    w = Writer(4)
     w.string("")  # texture_resource
     w.u32(0, "<i")  # texture.header.stamp
     w.u32(0)
