@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import sys
 from pathlib import Path
@@ -294,7 +295,7 @@ def random_joint_states(store, rng, i: int) -> bytes:
                                "sensor_msgs/msg/JointState")
 
 
-def test_a_full_disk_ends_the_bag_with_what_fit_and_metadata(small_disk):
+def test_a_full_disk_ends_the_bag_with_what_fit_and_metadata(small_disk, tmp_path):
     store, rng = payload_store(), np.random.default_rng(1)
     bag = small_disk / "full"
     writer = BagWriter(bag, chunk_size=200_000)
@@ -308,6 +309,12 @@ def test_a_full_disk_ends_the_bag_with_what_fit_and_metadata(small_disk):
     assert open_checked(bag).validate() == {"/hand/joint_states": kept}
     assert joint_positions(bag) == list(range(kept)), "the bag holds the first messages, in order"
     writer.close()  # already finished: nothing more to do
+    with open(tmp_path / "opened_since", "wb") as other:  # may get the abandoned file's descriptor number
+        del stopped
+        gc.collect()  # the abandoned file's objects go: its descriptor is not closed a second time
+        other.write(b"still mine")
+        other.flush()
+    assert (tmp_path / "opened_since").read_bytes() == b"still mine"
 
 
 def test_recover_on_a_full_disk_refuses_before_writing(small_disk):

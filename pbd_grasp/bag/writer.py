@@ -81,9 +81,12 @@ class _File:
         self.stream.close()
 
     def abandon(self) -> None:
-        """Close the file without finishing it (after a failed write; buffered data is dropped)."""
+        """Close the file without finishing it (after a failed write): the buffered data's flush
+        fails again and is dropped, the descriptor is closed once. (Closing the descriptor behind
+        the file object's back closed it a second time when the object was collected: by then its
+        number could belong to another file of the process.)"""
         try:
-            os.close(self.stream.fileno())
+            self.stream.close()
         except OSError:
             pass
 
