@@ -34,6 +34,67 @@ LATE_S = 0.0005
 # A state more than this many ticks ahead of the last one answered is not of this episode.
 MAX_TICK_JUMP = 100
 
+# A busy-poll round (sched_yield + take) longer than this means another task had the CPU [s].
+PREEMPT_GAP_S = 0.0005
+
+
+class SpinGovernor:
+    """Whether the lane may busy-poll now: only while polling is not fighting other tasks for the CPU.
+
+    Under normal scheduling a busy-polling node and a CPU-bound process share a core by turns of
+    milliseconds: each sched_yield hands the core to the other process for its time slice, the
+    reply waits and the node has spent its share, so the scheduler no longer favours it when the
+    reply wakes it. Measured with `pbd-grasp bench loop --loads loaded`: lockstep 307 steps/s
+    polling 0.5 ms, 1,242 blocking at once. The lane reports each busy-poll window (`record`:
+    preempted when a yield returned after more than PREEMPT_GAP_S); when more than `share` of the
+    last `windows` windows were preempted, polling is off for `backoff_s`, doubled after each
+    further such judgement up to `max_backoff_s` and halved after each that passes (a probe
+    between two turns of the competing processes can pass by chance).
+    SCHED_FIFO threads are not preempted by normal processes, so they keep polling.
+
+    Args:
+        clock: seconds, monotonic (time.perf_counter in the node, a fake clock in tests).
+        windows: windows judged together.
+        share: preempted fraction of them above which polling stops.
+        backoff_s: how long it then stays off the first time [s].
+        max_backoff_s: the longest it stays off [s].
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.perf_counter, windows: int = 10,
+                 share: float = 0.25, backoff_s: float = 1.0, max_backoff_s: float = 16.0) -> None:
+        self.clock = clock
+        self.windows = windows
+        self.share = share
+        self.backoff_s = backoff_s
+        self.max_backoff_s = max_backoff_s
+        self.backoffs = 0  # times polling was turned off
+        self._next_backoff_s = backoff_s
+        self._judged = self._preempted = 0
+        self._off_until = float("-inf")
+
+    def allows(self) -> bool:
+        """May the lane busy-poll now."""
+        return self.clock() >= self._off_until
+
+    def record(self, preempted: bool) -> float:
+        """One busy-poll window ended; `preempted`: one of its yields took > PREEMPT_GAP_S.
+        Returns how long polling is now off [s] (0.0: not turned off by this window)."""
+        self._judged += 1
+        self._preempted += preempted
+        if self._judged < self.windows:
+            return 0.0
+        off_s = 0.0
+        if self._preempted > self.share * self._judged:
+            off_s = self._next_backoff_s
+            self._off_until = self.clock() + off_s
+            self._next_backoff_s = min(2.0 * off_s, self.max_backoff_s)
+            self.backoffs += 1
+        else:
+            self._next_backoff_s = max(0.5 * self._next_backoff_s, self.backoff_s)
+        self._judged = self._preempted = 0
+        return off_s
+
+
 # What `Pacer.poll` and `Pacer.stepped` ask the node to do.
 NOTHING = "nothing"
 PUBLISH = "publish"  # publish the state of the current tick

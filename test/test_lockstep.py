@@ -136,3 +136,28 @@ def test_one_bogus_stamp_is_rejected_and_never_becomes_the_reference():
     assert pairing.rejected == 5 and "beyond the episode" in pairing.last_rejection
     pairing.joints(3 * TICK_NS, (0.3,) * 4)
     assert pairing.tactile_half(3 * TICK_NS, 3, (0.0,) * 3) == ls.STEP and pairing.q == (0.3,) * 4
+
+
+def test_polling_stops_for_a_while_when_it_keeps_being_preempted_and_resumes_after():
+    clock = Clock()
+    governor = ls.SpinGovernor(clock, windows=20, share=0.25, backoff_s=1.0, max_backoff_s=4.0)
+
+    def windows(preempted, n=20):
+        return [governor.record(preempted(i)) for i in range(n)][-1]
+
+    for _ in range(10):  # quiet: an occasional preempted window (a VM pause) never stops polling
+        assert windows(lambda i: i % 10 == 0) == 0.0
+    assert governor.allows() and governor.backoffs == 0
+    assert windows(lambda i: True) == 1.0  # beside a CPU-bound process: every window loses the core
+    assert not governor.allows() and governor.backoffs == 1
+    clock.advance(0.999)
+    assert not governor.allows()
+    clock.advance(0.002)
+    assert governor.allows()  # tried again after backoff_s
+    offs = []
+    for _ in range(3):  # still contended: off twice as long each time, up to max_backoff_s
+        offs.append(windows(lambda i: True))
+        clock.advance(offs[-1])
+    assert offs == [2.0, 4.0, 4.0] and governor.backoffs == 4
+    assert windows(lambda i: False) == 0.0 and governor.allows()  # a passing probe halves the next one
+    assert windows(lambda i: True) == 2.0

@@ -94,6 +94,7 @@ def _loop(peer, sim, seconds: float, realtime: bool, clock: bool) -> tuple[dict,
     positions = state.joint_positions_rad if state is not None else np.zeros(7)
     pads = state.tactile_n if state is not None else np.zeros(3)
     peer.state_out.clock_every = 1 if clock else 0
+    backoffs = peer.lane.governor.backoffs
     start = time.perf_counter()
     k = 0
     while k < n_max:
@@ -113,7 +114,8 @@ def _loop(peer, sim, seconds: float, realtime: bool, clock: bool) -> tuple[dict,
         k += 1
     wall = time.perf_counter() - start
     result = {"ticks": k, "wall_s": round(wall, 3), "rate_hz": round(k / wall, 1), **_stats(latency[:k]),
-              "state_resends": peer.resends, "load_avg_1min": round(os.getloadavg()[0], 2)}
+              "state_resends": peer.resends, "spin_backoffs": peer.lane.governor.backoffs - backoffs,
+              "load_avg_1min": round(os.getloadavg()[0], 2)}
     if realtime:
         result["late_fraction"] = round(float(np.mean(from_due[:k] > LATE_S)), 5)
         result["miss_fraction"] = round(float(np.mean(from_due[:k] > TICK_S)), 5)

@@ -435,7 +435,7 @@ def _fast_lane_spin(node: HandSimNode, executor):
     """Idle: services and camera through the executor; during an episode the commands through the
     fast lane, then the protocol's time-driven part."""
     enable_realtime(node, node.p["rt_priority"], node.p["lock_memory"])
-    lane = FastLane([node.cmd_sub], executor, spin_s=node.p["spin_s"])
+    lane = FastLane([node.cmd_sub], executor, spin_s=node.p["spin_s"], logger=node.get_logger())
 
     def spin() -> None:
         if node.plan is None:

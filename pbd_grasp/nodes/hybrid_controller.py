@@ -316,7 +316,7 @@ def _fast_lane_spin(node: HybridControllerNode, executor):
     results, timers and services. SingleThreaded: the EventsExecutor of rclpy 7.1.6 left ticks
     unanswered for seconds here."""
     enable_realtime(node, node.p["rt_priority"], node.p["lock_memory"])
-    lane = FastLane(node.state_subs, executor, spin_s=node.p["spin_s"])
+    lane = FastLane(node.state_subs, executor, spin_s=node.p["spin_s"], logger=node.get_logger())
     idle_lane = FastLane((*node.state_subs, node.plan_sub), executor, spin_s=0.0)
 
     def spin() -> None:

@@ -14,7 +14,9 @@ Waking a thread that blocked costs ~60-80 us on these VMs and a timed wake-up is
 wait ~2 %). So the lane busy-polls (take, sched_yield, take, ...) for up to `spin_s` before it
 blocks: a reply that comes back within spin_s is taken without a wake-up. Measured with `pbd-grasp
 bench loop`: lockstep ~1,600 -> ~2,600 steps/s at spin_s = 0.5 ms. Polling longer on two cores
-starves Fast DDS's receive threads (1 ms or more in both processes: fewer steps, not more).
+starves Fast DDS's receive threads (1 ms or more in both processes: fewer steps, not more). Under
+normal scheduling beside CPU-bound processes polling loses (see pbd_grasp.lockstep.SpinGovernor):
+the lane then blocks at once until polling is no longer preempted.
 
 `StatePublisher` publishes the per-tick /hand/joint_states and /hand/tactile (and /clock every
 `clock_every` ticks) as serialized bytes of pbd_grasp.cdr templates (stamp = tick x 1 ms of
@@ -36,7 +38,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from pbd_grasp import cdr
-from pbd_grasp.lockstep import SLOW_PERIOD_S, SPIN_S
+from pbd_grasp.lockstep import PREEMPT_GAP_S, SLOW_PERIOD_S, SPIN_S, SpinGovernor
 from pbd_grasp.ros import rcl
 from pbd_grasp.ros.qos import LOCKSTEP
 from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, TICK_NS
@@ -52,13 +54,16 @@ class FastLane:
         executor: the executor holding the node; polled with `spin_once(timeout_sec=0)`.
         slow_period_s: the executor is polled at least this often while lockstep messages flow [s].
         spin_s: busy-poll window before blocking [s] (0 = block at once).
+        logger: where the governor's decisions to stop polling are logged (None: nowhere).
     """
 
     def __init__(self, subscriptions: Sequence, executor, slow_period_s: float = SLOW_PERIOD_S,
-                 spin_s: float = SPIN_S) -> None:
+                 spin_s: float = SPIN_S, logger=None) -> None:
         if not subscriptions:
             raise ValueError("FastLane needs at least one subscription")
         self.spin_s = spin_s
+        self.governor = SpinGovernor()
+        self._logger = logger
         self._subs = tuple(subscriptions)
         self._executor = executor
         self._context = executor.context
@@ -84,7 +89,7 @@ class FastLane:
         if not handled:
             now = time.perf_counter()
             deadline = now + timeout_s
-            spin_s = min(self.spin_s, timeout_s)
+            spin_s = min(self.spin_s, timeout_s) if self.governor.allows() else 0.0
             if paced:
                 handled = self._block(timeout_s - spin_s)
             if not handled:
@@ -98,11 +103,25 @@ class FastLane:
 
     def _busy_poll(self, until_s: float) -> int:
         """Take and handle messages, yielding the CPU in between, until some came or perf_counter()
-        reaches until_s [s]; how many."""
+        reaches until_s [s]; how many. The window is reported to the governor: preempted when a
+        yield returned after more than PREEMPT_GAP_S (another task had the core meanwhile)."""
         handled = 0
-        while not handled and time.perf_counter() < until_s:
+        rounds = 0
+        preempted = False
+        clock = time.perf_counter
+        now = clock()
+        while not handled and now < until_s:
             _yield()
+            after = clock()
+            preempted = preempted or after - now > PREEMPT_GAP_S
             handled = self.drain()
+            rounds += 1
+            now = clock()
+        if rounds:
+            off_s = self.governor.record(preempted)
+            if off_s and self._logger is not None:
+                self._logger.info(f"busy-polling off for {off_s:g} s: other tasks keep taking the CPU "
+                                  f"(backoff {self.governor.backoffs})", throttle_duration_sec=10.0)
         return handled
 
     def _block(self, timeout_s: float) -> int:
