@@ -4,6 +4,6 @@ foxglove_bridge:
   ros__parameters:
     host: 127.0.0.1        # listen address ('0.0.0.0': reachable from other machines)
     port: 8765             # the Foxglove app's default; 0 = any free port (logged)
-    max_rate_hz: 100.0     # per topic: the 1 kHz streams reach the app at 100/s (0 = every message)
+    max_rate_hz: 30.0      # per topic: the 1 kHz streams (their ~30 Hz mirrors) reach the app at 30/s (0 = every message)
     discover_s: 1.0        # graph scan for new / vanished topics [s]
     exclude_regex: ""      # topics never served ('' = none)

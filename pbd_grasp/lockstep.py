@@ -95,6 +95,20 @@ class SpinGovernor:
         return off_s
 
 
+# Viewers (foxglove_bridge) read the 1 kHz lane topics from mirrors: every VIEWER_EVERY_TICKS-th
+# tick's message again on /viewer<topic>, published only while something subscribes to the mirror.
+# A reader of the lane topics themselves costs the lane's writers a delivery per message and its own
+# process a middleware wake-up per message (2,000-3,000 a second) on the lane's cores.
+VIEWER_EVERY_TICKS = 33  # ~30 Hz of simulated time
+MIRRORED_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command")
+VIEWER_PREFIX = "/viewer"
+
+
+def viewer_topic(topic: str) -> str:
+    """The viewers' mirror of a 1 kHz lane topic: /hand/joint_states -> /viewer/hand/joint_states."""
+    return VIEWER_PREFIX + topic
+
+
 # What `Pacer.poll` and `Pacer.stepped` ask the node to do.
 NOTHING = "nothing"
 PUBLISH = "publish"  # publish the state of the current tick

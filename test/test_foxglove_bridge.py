@@ -1,6 +1,7 @@
 """The live cell in Foxglove: a client speaking the Foxglove WebSocket protocol connects to the
 foxglove_bridge node while hand_sim and hybrid_controller (real processes) execute a grasp, subscribes
-to /hand/joint_states and /scene/markers and decodes what arrives with mcap_ros2's ROS 2 decoder."""
+to /hand/joint_states and /scene/markers and decodes what arrives with mcap_ros2's ROS 2 decoder. The
+bridge reads the 1 kHz stream from its viewer mirror, never from the lane topic."""
 import asyncio
 import socket
 import threading
@@ -9,14 +10,18 @@ from dataclasses import replace
 from pbd_grasp_msgs.msg import GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp
 
+from pbd_grasp.lockstep import VIEWER_EVERY_TICKS, viewer_topic
 from pbd_grasp.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
+from pbd_grasp.parameters.foxglove_bridge import SCHEMA
 from pbd_grasp.ros.messages import plan_message
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.viz.foxglove_client import collect
 from pbd_grasp.viz.foxglove_server import FoxgloveServer
-from pbd_grasp.vocabulary import JOINT_NAMES, TablePose, stamp_ns
+from pbd_grasp.vocabulary import JOINT_NAMES, TICK_NS, TablePose, stamp_ns
 
 WATCHED = {"/hand/joint_states", "/scene/markers"}
+DURATION_S = 2.0  # 60 mirrored states (every VIEWER_EVERY_TICKS-th tick), of which the bridge forwards
+MIN_STATES = 10  # at most max_rate_hz per second of wall time: ~1 s in lockstep here
 
 
 def free_port() -> int:
@@ -25,7 +30,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def rice_box_wrap(duration_s: float = 2.0):
+def rice_box_wrap(duration_s: float = DURATION_S):
     mapping = GraspMapping.load()
     scheme = replace(mapping.barrett_scheme("wrap"), duration_s=duration_s)
     plan = PlannedGrasp(scheme, "rice_box", mapping.defaults[("rice_box", "wrap")], TablePose(0.0, 0.0, 0.0),
@@ -47,7 +52,7 @@ def test_a_foxglove_client_receives_and_decodes_the_grasp_while_it_runs(launch_n
         try:
             got.append(asyncio.run(collect(
                 f"ws://127.0.0.1:{port}", WATCHED, seconds=90.0,
-                done=lambda r: r.counts.get("/hand/joint_states", 0) >= 50 and "/grasp/result" in done_flags,
+                done=lambda r: r.counts.get("/hand/joint_states", 0) >= MIN_STATES and "/grasp/result" in done_flags,
                 on_subscribed=lambda r: subscribed.set() if r.subscribed == WATCHED else None, keep_times=True)))
         except Exception as exc:  # noqa: BLE001 - reported by the test thread
             errors.append(exc)
@@ -59,6 +64,10 @@ def test_a_foxglove_client_receives_and_decodes_the_grasp_while_it_runs(launch_n
     graph.spin_until(subscribed.is_set, 30.0, "the client's subscription")
     assert not errors, errors
     graph.spin_for(1.0)  # the bridge subscribes to ROS on the client's request
+    readers = {topic: {i.node_name for i in graph.node.get_subscriptions_info_by_topic(topic)}
+               for topic in ("/hand/joint_states", viewer_topic("/hand/joint_states"))}
+    assert "foxglove_bridge" not in readers["/hand/joint_states"], readers  # no reader of the 1 kHz lane
+    assert "foxglove_bridge" in readers[viewer_topic("/hand/joint_states")], readers
     results = graph.collect(GraspResult, "/grasp/result", EVENTS)
     plan = rice_box_wrap()
     assert graph.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), 30.0).accepted
@@ -71,12 +80,14 @@ def test_a_foxglove_client_receives_and_decodes_the_grasp_while_it_runs(launch_n
     joints = received.last["/hand/joint_states"]
     assert tuple(joints.name) == JOINT_NAMES and len(joints.position) == len(JOINT_NAMES)
     assert stamp_ns(joints.header.stamp) > 0  # a state of the running episode
+    assert stamp_ns(joints.header.stamp) % (VIEWER_EVERY_TICKS * TICK_NS) == 0  # a mirrored tick
     markers = received.last["/scene/markers"]
     namespaces = {m.ns for m in markers.markers}
     assert "hand/palm" in namespaces and "object/rice_box" in namespaces and "plan/approach" in namespaces
-    # the 1 kHz stream reaches the client decimated to at most max_rate_hz (100/s) of wall time
+    # the 1 kHz stream reaches the client decimated to at most max_rate_hz of wall time
     times = received.log_times_ns["/hand/joint_states"]
-    assert all(b - a >= 9_000_000 for a, b in zip(times, times[1:]))
+    period_ns = 1e9 / SCHEMA.load()["max_rate_hz"]
+    assert all(b - a >= 0.9 * period_ns for a, b in zip(times, times[1:]))
 
 
 def test_the_server_decimates_each_topic_and_reports_subscriptions_in_order():

@@ -59,7 +59,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="with foxglove_bridge and a Foxglove client subscribed to every topic (their CPU use)")
     parser.add_argument("--bridge-rate", type=_args.rate, default=None,
-                        help="the bridge's max_rate_hz [Hz] (default config/foxglove_bridge.yaml: 100)")
+                        help="the bridge's max_rate_hz [Hz] (default config/foxglove_bridge.yaml: 30)")
 
 
 def machine_floor(seconds: float) -> dict:

@@ -13,7 +13,7 @@ SAMPLE_OBJECTS = {
     "precision_disk": "zip_disc_box", "precision_sphere": "orange", "tripod": "mug",
 }
 # The sample bags keep the teacher's side and the vision; the 1 kHz robot topics are not in them.
-RECORDER_EXCLUDE = r"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events"
+RECORDER_EXCLUDE = r"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events|/viewer/.*"
 
 
 def register(subparsers) -> None:

@@ -34,7 +34,7 @@ SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute
             "/glove/start_demonstration")
 BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
-UNRECORDED_TOPICS = r"/rosout|/parameter_events"
+UNRECORDED_TOPICS = r"/rosout|/parameter_events|/viewer/.*"
 
 
 @dataclass

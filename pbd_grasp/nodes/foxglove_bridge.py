@@ -13,7 +13,10 @@ episodes: the latest ones reach a viewer that joins late), messages taken from o
 max_rate_hz messages per topic forwarded. With a max rate the bridge does not wake per message: every
 1/max_rate_hz it takes the newest message of each topic from depth-1 readers (DDS drops the older ones
 without Python seeing them: taking every message of the four 1 kHz streams cost the bridge ~36 % of a
-core, which the 1 kHz lane lost on a 2-core machine). Parameters: config/foxglove_bridge.yaml.
+core, which the 1 kHz lane lost on a 2-core machine). The 1 kHz lane topics themselves are read
+from their viewer mirrors (pbd_grasp.lockstep.viewer_topic: every 33rd tick, published only while
+the bridge subscribes) and served under their own names; from the topic itself only where nothing
+publishes its mirror (a player replaying a bag). Parameters: config/foxglove_bridge.yaml.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from pbd_grasp.bag.definitions import DefinitionNotFound
+from pbd_grasp.lockstep import MIRRORED_TOPICS, VIEWER_PREFIX, viewer_topic
 from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters.foxglove_bridge import SCHEMA
 from pbd_grasp.ros.discovery import message_class
@@ -56,6 +60,7 @@ class FoxgloveBridgeNode(CellNode):
         self._wake = self.create_guard_condition(self._apply_subscriptions)
         self.server = FoxgloveServer(self.p["host"], self.p["port"], self.p["max_rate_hz"], self._wake.trigger)
         self.subscriptions_by_topic: dict[str, object] = {}
+        self.sources: dict[str, str] = {}  # served topic -> the topic its subscription reads
         self.types: dict[str, str] = {}
         self.lane_changed = True
         self.discover()
@@ -66,7 +71,7 @@ class FoxgloveBridgeNode(CellNode):
         """Advertise topics that appeared, withdraw those whose publishers are gone."""
         present = set()
         for name, types in self.get_topic_names_and_types():
-            if self._exclude is not None and self._exclude.fullmatch(name):
+            if name.startswith(VIEWER_PREFIX + "/") or self._exclude is not None and self._exclude.fullmatch(name):
                 continue
             if not self.count_publishers(name):
                 continue
@@ -84,16 +89,29 @@ class FoxgloveBridgeNode(CellNode):
             self._unsubscribe(name)
             self.server.unadvertise(name)
             del self.types[name]
+        for topic in [t for t, source in self.sources.items() if source != self._source(t)]:
+            self._unsubscribe(topic)  # a mirror came or went: read from the other one
+            self._subscribe(topic)
+
+    def _source(self, topic: str) -> str:
+        """The topic that feeds `topic`: its viewer mirror if it has one with a publisher, else itself."""
+        if topic in MIRRORED_TOPICS and self.count_publishers(viewer_topic(topic)):
+            return viewer_topic(topic)
+        return topic
+
+    def _subscribe(self, topic: str) -> None:
+        source = self._source(topic)
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            message_class(self.types[topic]), source, self._forwarder(topic),
+            bridge_qos(self.get_publishers_info_by_topic(source), 1 if self.p["max_rate_hz"] else 10), raw=True)
+        self.sources[topic] = source
+        self.lane_changed = True
 
     def _apply_subscriptions(self) -> None:
         """Subscribe to ROS for topics a client now watches; drop those nobody watches."""
         for topic, wanted in self.server.changes():
             if wanted and topic in self.types and topic not in self.subscriptions_by_topic:
-                self.subscriptions_by_topic[topic] = self.create_subscription(
-                    message_class(self.types[topic]), topic, self._forwarder(topic),
-                    bridge_qos(self.get_publishers_info_by_topic(topic), 1 if self.p["max_rate_hz"] else 10),
-                    raw=True)
-                self.lane_changed = True
+                self._subscribe(topic)
             elif not wanted:
                 self._unsubscribe(topic)
 
@@ -107,6 +125,7 @@ class FoxgloveBridgeNode(CellNode):
 
     def _unsubscribe(self, topic: str) -> None:
         sub = self.subscriptions_by_topic.pop(topic, None)
+        self.sources.pop(topic, None)
         if sub is not None:
             self.destroy_subscription(sub)
             self.lane_changed = True

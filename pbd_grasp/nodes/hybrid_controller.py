@@ -24,7 +24,7 @@ from pbd_grasp.execution import EpisodeLog, controller_setup
 from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
 from pbd_grasp.nodes.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.parameters.hybrid_controller import SCHEMA
-from pbd_grasp.ros.lockstep_io import FastLane, decode
+from pbd_grasp.ros.lockstep_io import FastLane, ViewerMirror, decode
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP, STATUS
@@ -74,6 +74,7 @@ class HybridControllerNode(CellNode):
         self._js_of_layout = [JOINT_NAMES.index(j) for j in ACTUATED_JOINTS]
         self._tac_layout = cdr.tactile(PAD_NAMES)
         self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
+        self.cmd_mirror = ViewerMirror(self, HandCommand, "/hand/effort_command")
         self.status_pub = self.create_publisher(ControllerStatus, "/controller/status", STATUS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
         self.state_subs = (
@@ -240,6 +241,7 @@ class HybridControllerNode(CellNode):
         """HandCommand of the episode's plan for `tick`: efforts cmd (4,) [N m], stamp = the last pair's."""
         self._cmd_bytes = self._cmd_layout.pack(divmod(max(self.pairing.done_ns, 0), NS_PER_S), (tick,), cmd)
         self.cmd_pub.publish(self._cmd_bytes)
+        self.cmd_mirror.offer(tick, self._cmd_bytes)
 
     # ------------------------------------------------------------------ low rate
     def _check_watchdog(self) -> None:

@@ -38,9 +38,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from pbd_grasp import cdr
-from pbd_grasp.lockstep import PREEMPT_GAP_S, SLOW_PERIOD_S, SPIN_S, SpinGovernor
+from pbd_grasp.lockstep import PREEMPT_GAP_S, SLOW_PERIOD_S, SPIN_S, VIEWER_EVERY_TICKS, SpinGovernor, viewer_topic
 from pbd_grasp.ros import rcl
-from pbd_grasp.ros.qos import LOCKSTEP
+from pbd_grasp.ros.qos import LOCKSTEP, VIEWER
 from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, TICK_NS
 
 _yield = os.sched_yield
@@ -163,8 +163,30 @@ class FastLane:
             self.spin_once(self._slow_period_s if wait_s is None else wait_s())
 
 
+class ViewerMirror:
+    """Every `every`-th tick's bytes of a lane topic again on its viewer mirror
+    (pbd_grasp.lockstep.viewer_topic), only while something subscribes to the mirror.
+
+    Args:
+        node: the publishing node.
+        msg_type: the topic's message type.
+        topic: the lane topic (/hand/joint_states, ...).
+        every: ticks between two mirrored messages.
+    """
+
+    def __init__(self, node, msg_type, topic: str, every: int = VIEWER_EVERY_TICKS) -> None:
+        self.pub = node.create_publisher(msg_type, viewer_topic(topic), VIEWER)
+        self.every = every
+
+    def offer(self, tick: int, data: bytes) -> None:
+        """Mirror tick's serialized message `data` if the tick is due and a viewer listens."""
+        if tick % self.every == 0 and self.pub.get_subscription_count():
+            self.pub.publish(data)
+
+
 class StatePublisher:
-    """hand_sim's per-tick output: /clock, /hand/joint_states (every hand joint) and /hand/tactile.
+    """hand_sim's per-tick output: /clock, /hand/joint_states (every hand joint) and /hand/tactile,
+    and their viewer mirrors (`ViewerMirror`).
 
     Args:
         node: the publishing node.
@@ -177,6 +199,8 @@ class StatePublisher:
         self.clock_pub = node.create_publisher(Clock, "/clock", LOCKSTEP)
         self.js_pub = node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
         self.tac_pub = node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
+        self._mirrors = (ViewerMirror(node, Clock, "/clock"), ViewerMirror(node, JointState, "/hand/joint_states"),
+                         ViewerMirror(node, TactileArray, "/hand/tactile"))
         self._clock = cdr.clock()
         self._js = cdr.joint_state(joint_names)
         self._tac = cdr.tactile(pad_names)
@@ -193,8 +217,11 @@ class StatePublisher:
         self._tac_bytes = self._tac.pack(stamp, (tick,), tactile_n)
         self.tick = tick
         self.republish()
+        clock_bytes = self._clock.pack(stamp)
         if self.clock_every and tick % self.clock_every == 0:
-            self.clock_pub.publish(self._clock.pack(stamp))
+            self.clock_pub.publish(clock_bytes)
+        for mirror, data in zip(self._mirrors, (clock_bytes, self._js_bytes, self._tac_bytes)):
+            mirror.offer(tick, data)
 
     def republish(self) -> None:
         """Send the last tick's state pair again (the controller answers a repeat again); the

@@ -1,6 +1,6 @@
 """QoS profiles of the cell's topics, for the nodes and the graph client.
 
-Every profile is keep-last and, but for MARKERS, reliable; they differ in depth and durability.
+Every profile is keep-last and, but for MARKERS and VIEWER, reliable; they differ in depth and durability.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -32,6 +32,11 @@ STATUS = reliable(100, transient_local=True)  # controller status and diagnostic
 # hand_sim re-sends the scene every second while idle (a viewer that joins sees it).
 MARKERS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
                      durability=DurabilityPolicy.VOLATILE)
+
+# The viewers' mirrors of the 1 kHz lane (pbd_grasp.lockstep.viewer_topic): the newest one only, and
+# the lane's writers never wait for a viewer.
+VIEWER = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                    durability=DurabilityPolicy.VOLATILE)
 
 
 def reader(profile: QoSProfile) -> QoSProfile:
