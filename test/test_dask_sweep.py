@@ -183,10 +183,17 @@ class DaskProcesses:
         return address, scheduler
 
     def stop(self):
-        for proc in self.procs:
-            if proc.poll() is None:
+        """SIGTERM to each process group (a worker's nannies close and its semaphores are unlinked:
+        SIGKILL left 12 /dev/shm/sem.mp-* files per cluster), SIGKILL for any still there after 30 s."""
+        running = [proc for proc in self.procs if proc.poll() is None]
+        for proc in running:
+            os.killpg(proc.pid, signal.SIGTERM)
+        for proc in running:
+            try:
+                proc.wait(30)
+            except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(10)
+                proc.wait(10)
 
 
 def test_a_lost_scheduler_stops_the_sweep_naming_it_and_a_new_scheduler_completes_the_sweep(pool_reference,
