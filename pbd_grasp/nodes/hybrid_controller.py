@@ -140,32 +140,30 @@ class HybridControllerNode(CellNode):
             self._log = None
 
     # ------------------------------------------------------------------ 1 kHz path
-    def _on_joint_state_bytes(self, data: bytes) -> None:
-        """hand_sim's layout (pbd_grasp.cdr) read directly, any other decoded by rclpy."""
-        fields = self._js_layout.unpack(data)
+    def _fields(self, data: bytes, layout, msg_type, topic: str, on_message):
+        """hand_sim's layout (pbd_grasp.cdr) read directly: its fields; any other layout is decoded by
+        rclpy and given to on_message (None returned), bytes that are no msg_type rejected."""
+        fields = layout.unpack(data)
         if fields is None:
-            msg = decode(data, JointState)
+            msg = decode(data, msg_type)
             if msg is None:
-                self.law.reject(f"/hand/joint_states: {len(data)} bytes that are no JointState")
+                self.law.reject(f"{topic}: {len(data)} bytes that are no {msg_type.__name__}")
             else:
-                self._on_joint_state(msg)
-            return
-        (sec, nanosec), pos = fields
-        idx = self._js_of_layout
-        self._joints(sec, nanosec, (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]]))
+                on_message(msg)
+        return fields
+
+    def _on_joint_state_bytes(self, data: bytes) -> None:
+        fields = self._fields(data, self._js_layout, JointState, "/hand/joint_states", self._on_joint_state)
+        if fields is not None:
+            (sec, nanosec), pos = fields
+            idx = self._js_of_layout
+            self._joints(sec, nanosec, (pos[idx[0]], pos[idx[1]], pos[idx[2]], pos[idx[3]]))
 
     def _on_tactile_bytes(self, data: bytes) -> None:
-        """hand_sim's layout read directly, any other decoded by rclpy."""
-        fields = self._tac_layout.unpack(data)
-        if fields is None:
-            msg = decode(data, TactileArray)
-            if msg is None:
-                self.law.reject(f"/hand/tactile: {len(data)} bytes that are no TactileArray")
-            else:
-                self._on_tactile(msg)
-            return
-        (sec, nanosec), (tick,), force = fields
-        self._tactile_half(sec, nanosec, tick, force)
+        fields = self._fields(data, self._tac_layout, TactileArray, "/hand/tactile", self._on_tactile)
+        if fields is not None:
+            (sec, nanosec), (tick,), force = fields
+            self._tactile_half(sec, nanosec, tick, force)
 
     def _on_joint_state(self, msg: JointState) -> None:
         names = msg.name
