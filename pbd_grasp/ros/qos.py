@@ -12,6 +12,12 @@ def reliable(depth: int, transient_local: bool = False) -> QoSProfile:
                       durability=durability)
 
 
+def best_effort(depth: int) -> QoSProfile:
+    """Best-effort volatile keep-last `depth` [messages]: no repairs, a writer never waits for a reader."""
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 # The 1 kHz lockstep loop needs every message: reliable, and a writer history deep enough (1 s) that
 # nothing is overwritten before a slow reader (the recorder, stalled by an image) has acknowledged it.
 LOCKSTEP = reliable(1000)
@@ -30,13 +36,11 @@ STATUS = reliable(100, transient_local=True)  # controller status and diagnostic
 # reader's participant stops answering service calls (reproduced); a volatile reliable one stalled a
 # demo under load. Best effort: no repairs; a recorder or viewer may miss a frame, never the cell.
 # hand_sim re-sends the scene every second while idle (a viewer that joins sees it).
-MARKERS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
-                     durability=DurabilityPolicy.VOLATILE)
+MARKERS = best_effort(100)
 
 # The viewers' mirrors of the 1 kHz lane (pbd_grasp.lockstep.viewer_topic): the newest one only, and
 # the lane's writers never wait for a viewer.
-VIEWER = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
-                    durability=DurabilityPolicy.VOLATILE)
+VIEWER = best_effort(1)
 
 
 def reader(profile: QoSProfile) -> QoSProfile:
