@@ -102,6 +102,7 @@ class SpinGovernor:
 VIEWER_EVERY_TICKS = 33  # ~30 Hz of simulated time
 MIRRORED_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command")
 VIEWER_PREFIX = "/viewer"
+VIEWER_TOPICS = VIEWER_PREFIX + "/.*"  # a whole-name regex of every mirror (the recorder leaves them out)
 
 
 def viewer_topic(topic: str) -> str:

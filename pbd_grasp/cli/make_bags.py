@@ -5,6 +5,7 @@ import shutil
 import sys
 
 from pbd_grasp import argtypes as _args
+from pbd_grasp.lockstep import VIEWER_TOPICS
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {
@@ -13,7 +14,7 @@ SAMPLE_OBJECTS = {
     "precision_disk": "zip_disc_box", "precision_sphere": "orange", "tripod": "mug",
 }
 # The sample bags keep the teacher's side and the vision; the 1 kHz robot topics are not in them.
-RECORDER_EXCLUDE = r"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events|/viewer/.*"
+RECORDER_EXCLUDE = rf"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events|{VIEWER_TOPICS}"
 
 
 def register(subparsers) -> None:

@@ -23,6 +23,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
 from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
@@ -34,7 +35,7 @@ SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute
             "/glove/start_demonstration")
 BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
-UNRECORDED_TOPICS = r"/rosout|/parameter_events|/viewer/.*"
+UNRECORDED_TOPICS = rf"/rosout|/parameter_events|{VIEWER_TOPICS}"
 
 
 @dataclass

@@ -1,15 +1,14 @@
 """Parameters of node `recorder` (pbd_grasp.nodes.recorder; config/recorder.yaml), like `ros2 bag record`."""
-from pbd_grasp.lockstep import VIEWER_PREFIX
+from pbd_grasp.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import Parameter, Schema
 
 COMPRESSIONS = ("zstd", "none")
-VIEWER_MIRRORS = VIEWER_PREFIX + "/.*"
 
 SCHEMA = Schema("recorder", [
     Parameter("output", "", "bag folder to create (must not exist); '' = rosbag2_YYYY_MM_DD-HH_MM_SS here"),
     Parameter("topics", [""], "exact topic names to record (with include_regex: either); [''] = none listed"),
     Parameter("include_regex", "", "record topics whose whole name matches (ros2 bag record -e)"),
-    Parameter("exclude_regex", VIEWER_MIRRORS, "never record topics whose whole name matches (ros2 bag record -x; "
+    Parameter("exclude_regex", VIEWER_TOPICS, "never record topics whose whole name matches (ros2 bag record -x; "
               "default: the viewers' 30 Hz mirrors of the 1 kHz topics)"),
     Parameter("max_bag_size", 0, "start a new .mcap file once one reaches this size; 0 = never split", "bytes",
               0, 2**62),
