@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -19,6 +20,8 @@ from pbd_grasp.control import ControllerParams, HybridController, Setpoints
 from pbd_grasp.early_stop import EarlyStop
 from pbd_grasp.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
+
+WATCH_EVERY_TICKS = 10  # run_episode's watch is called every this many ticks (10 ms)
 
 
 def controller_setup(plan: PlannedGrasp, base: ControllerParams,
@@ -110,7 +113,9 @@ def approach_object(sim, plan: PlannedGrasp, fixed_hand: bool = False) -> str:
 def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = None,
                 params: ControllerParams | None = None, record: bool = False,
                 early_stop: EarlyStop | None = None,
-                fixed_hand: bool = False) -> tuple[GraspOutcome, EpisodeLog | None]:
+                fixed_hand: bool = False,
+                watch: Callable[[float, HybridController, object, object], None] | None = None,
+                ) -> tuple[GraspOutcome, EpisodeLog | None]:
     """Execute `plan` on `sim` (a pbd_grasp.sim.HandSimulator, already reset to its scene).
 
     Args:
@@ -121,6 +126,9 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
             the plan's whole duration (the paper's protocol).
         fixed_hand: place the hand for the plan's believed pose without re-approaching the object
             where it really stands (`approach_object`; paper Fig. 10).
+        watch: called every WATCH_EVERY_TICKS ticks after the controller's update with (time since
+            the episode's start [s], the controller, the HandState it was given, sim); it must not
+            change the simulation (studies of stopping rules: `pbd-grasp bench stopping`).
     Returns:
         The outcome (discarded_* when the approach is refused, simulation_error when MuJoCo
         diverges, else the simulator's evaluation at the end or at the early decision) and the log
@@ -146,6 +154,8 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
         torque = controller.update(state.q_rad, state.tactile_n, state.time_s)
         if log is not None:
             log.record(k, state.time_s, state.q_rad, state.tactile_n, controller, torque)
+        if watch is not None and k % WATCH_EVERY_TICKS == 0:
+            watch(state.time_s - t_start, controller, state, sim)
         if every and k % every == 0 and judge.update(state.time_s, controller, state, sim):
             if log is not None:
                 log.truncate(k + 1)

@@ -136,29 +136,38 @@ def process_controller():
     return HybridController(ControllerParams.from_dict(load_node_params("hybrid_controller")))
 
 
-def _dynamic(sim, job: GraspJob, retraction_m: float) -> GraspOutcome:
-    """One dynamic episode (pbd_grasp.execution): place, retract, control for duration_s, evaluate."""
+def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcome:
+    """One dynamic episode (pbd_grasp.execution): place, retract, control for duration_s, evaluate;
+    watch: run_episode's."""
     from pbd_grasp.execution import run_episode
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
     rules = EarlyStop() if job.early_stop else None
     return run_episode(sim, plan.with_retraction(retraction_m), controller=process_controller(), early_stop=rules,
-                       fixed_hand=job.fixed_hand)[0]
+                       fixed_hand=job.fixed_hand, watch=watch)[0]
 
 
-def _attempts(job: GraspJob) -> list[tuple[float, GraspOutcome]]:
+def watched_episodes(job: GraspJob, watch) -> list[GraspOutcome]:
+    """A dynamic job's episodes in this process (one per attempt), each watched by `watch`
+    (pbd_grasp.execution.run_episode's: a study of stopping rules sees the episodes the sweep runs)."""
+    if job.mode != DYNAMIC:
+        raise ValueError(f"only dynamic episodes can be watched, the job is {job.mode}")
+    return [outcome for _, outcome in _attempts(job, watch)]
+
+
+def _attempts(job: GraspJob, watch=None) -> list[tuple[float, GraspOutcome]]:
     """Execute the job: [(retraction [m], outcome)] per attempt.
 
     Kinematic jobs place the hand once and then, per attempt, retract it further (to the attempt's
     total retraction) and close the fingers from the preshape again; dynamic attempts each run a
-    whole episode from a fresh scene."""
+    whole episode from a fresh scene (watch: run_episode's)."""
     sim = _simulator(job.object_name, job.variant, job.settings)
     scene = [ObjectPlacement(job.object_name, job.object_pose)]
     results = []
     if job.mode == DYNAMIC:
         for retraction_m in job.retractions_m or (0.0,):
             sim.reset(scene, job.variant, job.object_name)
-            results.append((retraction_m, _dynamic(sim, job, retraction_m)))
+            results.append((retraction_m, _dynamic(sim, job, retraction_m, watch)))
         return results
     start = time.perf_counter()
     sim.reset(scene, job.variant, job.object_name)

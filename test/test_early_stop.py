@@ -14,7 +14,17 @@ from pbd_grasp.execution import run_episode
 from pbd_grasp.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.sim.simulator import HandSimulator
-from pbd_grasp.vocabulary import CLOSING, FAILED, FORCE_CLOSURE, HOLDING, RAMPING, Approach, ObjectPlacement, TablePose
+from pbd_grasp.vocabulary import (
+    CLOSING,
+    FAILED,
+    FORCE_CLOSURE,
+    HOLDING,
+    RAMPING,
+    TICK_S,
+    Approach,
+    ObjectPlacement,
+    TablePose,
+)
 
 RULES = EarlyStop()
 LIMIT_RAD = 2.44  # the scripted hand's proximal limit
@@ -128,3 +138,41 @@ def test_a_real_episode_stopped_early_gives_the_outcome_and_quality_of_the_whole
     if full.outcome == FORCE_CLOSURE:
         assert early.epsilon_l1 == pytest.approx(full.epsilon_l1, rel=0.02)
         assert early.volume_l1 == pytest.approx(full.volume_l1, rel=0.02)
+
+
+def test_the_stopping_study_sees_what_separate_early_stopped_runs_of_the_sweep_give():
+    """bench stopping judges one 5-s episode per approach with every rule side by side; its numbers
+    stand for separate early-stopped runs only if watching changes nothing: each rule's evaluation
+    and time are those of the sweep's own early-stopped job, the episode's end that of the 5-s job."""
+    from pbd_grasp import approaches, sweep
+    from pbd_grasp.bench.stopping import EpisodeWatch, evaluation
+
+    settings = load_node_params("experience")
+    grid = approaches.spherical_grid(3, 4, 2, theta_range_rad=tuple(settings["theta_range_rad"]),
+                                     standoff_m=float(settings["standoff_m"]))
+    looser = EarlyStop(hold_s=0.1, every_ticks=20)
+    compared = 0
+    for grasp in ("two_finger_thumb", "wrap"):
+        five_s, early = (sweep.learn_jobs("rice_box", grasp, "dynamic", "detailed", grid, settings, early_stop=e)
+                         for e in (False, True))
+        for full_job, early_job in zip(five_s, early):
+            watch = EpisodeWatch({"default": RULES, "looser": looser}, full_job.scheme.strategy)
+            (watched,) = sweep.watched_episodes(full_job, watch)
+            (full_row,) = sweep.run_job(full_job)
+            assert (watched.outcome, watched.sim_time_s) == (full_row["outcome"], full_row["sim_time_s"])
+            assert evaluation(watched, full_job.scheme.strategy)[1] == full_row["quality"]
+            if "default" not in watch.decisions:
+                continue
+            (early_row,) = sweep.run_job(early_job)
+            assert watch.decisions["default"] == (early_row["outcome"], early_row["quality"])
+            assert watch.decided_s["default"] == pytest.approx(early_row["sim_time_s"], abs=1e-6)
+            assert round(watch.decided_s["looser"] / TICK_S) % looser.every_ticks == 0  # judged on its own ticks
+            compared += 1
+    assert compared >= 4, "too few approaches decided early to compare"
+
+
+def test_the_stopping_study_refuses_a_rule_judged_between_its_watched_ticks():
+    from pbd_grasp.bench.stopping import EpisodeWatch
+
+    with pytest.raises(ValueError, match="every_ticks must be a multiple of 10, got 15"):
+        EpisodeWatch({"odd": EarlyStop(every_ticks=15)}, "power")

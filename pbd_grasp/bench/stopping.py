@@ -1,0 +1,135 @@
+"""Stopping rules against the 5-s episode: how often each early-stop rule decides as the whole episode
+does, how early, and how the 5-s episode agrees with itself cut short (what any rule can reach).
+
+Each approach of a subsample of the dynamic sweep (every `--stride`th) runs one 5-s episode; the
+rule variants (pbd_grasp.early_stop.EarlyStop with tighter thresholds) judge it side by side at the
+ticks an early-stopped episode is judged, and the simulator evaluates the grasp where each decides
+and at fixed cut times: the same numbers as separate early-stopped runs (the rules do not act on the
+simulation), for one episode's cost. Per variant: outcome agreement with the 5-s episode over the
+approaches that ran, the share of force-closure grasps (in both) whose quality (the sweep's: epsilon
+for power, volume for precision grasps) is within 2 %, the share decided early, the median simulated
+time at the decision and the mean simulated time per episode (undecided episodes run the whole 5 s).
+bench sweep's goals: >= 99 % same outcome, quality within 2 %.
+"""
+from __future__ import annotations
+
+import os
+import statistics
+import time
+
+from tqdm import tqdm
+
+from pbd_grasp import approaches, sweep
+from pbd_grasp import argtypes as _args
+from pbd_grasp.early_stop import EarlyStop
+from pbd_grasp.execution import WATCH_EVERY_TICKS
+from pbd_grasp.parameters import load_node_params
+from pbd_grasp.vocabulary import BARRETT_GRASPS, DISCARDS, DYNAMIC, FORCE_CLOSURE, OBJECTS, PRECISION, TICK_S
+
+QUALITY_TOLERANCE = 0.02  # relative epsilon difference counted as the same quality
+CUTS_S = (2.0, 3.0, 4.0, 4.5, 4.9)  # the 5-s episode evaluated at these times [s]
+RULES = {  # name: the thresholds that differ from EarlyStop()'s
+    "default": EarlyStop(),
+    "hold_0.5s": EarlyStop(hold_s=0.5),
+    "joints_0.003": EarlyStop(speed_rad_s=0.003),
+    "object_0.0003": EarlyStop(object_speed_m_s=0.0003, object_turn_rad_s=0.003),
+    "joints_0.003_hold_0.5s": EarlyStop(speed_rad_s=0.003, hold_s=0.5),
+    "all_tight": EarlyStop(speed_rad_s=0.003, hold_s=0.5, object_speed_m_s=0.0003, object_turn_rad_s=0.003),
+}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--object", default="rice_box", choices=OBJECTS)
+    parser.add_argument("--variant", default="detailed", choices=("primitive", "detailed"))
+    parser.add_argument("--grasps", nargs="+", default=["two_finger_thumb", "wrap"], choices=BARRETT_GRASPS)
+    parser.add_argument("--stride", type=_args.count(1, 100_000), default=3,
+                        help="every this many approaches of the sweep grid (1: all 1,377)")
+    parser.add_argument("--grid", type=_args.count(1, 1000), nargs=3, default=None,
+                        metavar=("N_THETA", "N_PHI", "N_PSI"), help="sweep grid (default config/experience.yaml)")
+
+
+class EpisodeWatch:
+    """run_episode's watch for one episode of a grasp of `strategy`: every rule's decision and the
+    cuts, each as the simulator's evaluation (outcome, quality) there; `decided_s[name]` the
+    decision's time [s] since the episode's start."""
+
+    def __init__(self, rules: dict[str, EarlyStop], strategy: str) -> None:
+        self._strategy = strategy
+        for name, rule in rules.items():
+            if rule.every_ticks % WATCH_EVERY_TICKS:
+                raise ValueError(f"rule {name}: every_ticks must be a multiple of {WATCH_EVERY_TICKS}, "
+                                 f"got {rule.every_ticks}")
+        self._judges = {name: rule.judge() for name, rule in rules.items()}
+        self._every = {name: rule.every_ticks for name, rule in rules.items()}
+        self.decisions: dict[str, tuple[str, float]] = {}
+        self.decided_s: dict[str, float] = {}
+        self.cuts: dict[float, tuple[str, float]] = {}
+
+    def __call__(self, elapsed_s: float, controller, state, sim) -> None:
+        tick = round(elapsed_s / TICK_S)
+        for name, judge in self._judges.items():
+            if name not in self.decisions and tick % self._every[name] == 0 \
+                    and judge.update(state.time_s, controller, state, sim):
+                self.decisions[name] = evaluation(sim.evaluate(), self._strategy)
+                self.decided_s[name] = round(elapsed_s, 3)
+        cut = round(elapsed_s, 3)
+        if cut in CUTS_S:
+            self.cuts[cut] = evaluation(sim.evaluate(), self._strategy)
+
+
+def evaluation(outcome, strategy: str) -> tuple[str, float]:
+    """(outcome, quality) of a GraspOutcome, quality as the sweep stores it (experience.outcome_row)."""
+    return outcome.outcome, outcome.volume_l1 if strategy == PRECISION else outcome.epsilon_l1
+
+
+def compare(pairs: list[tuple[tuple[str, float], tuple[str, float]]]) -> dict:
+    """Agreement of (5-s evaluation, other evaluation) pairs, each (outcome, quality): the shares of
+    the same outcome and of force closure in both with the quality within QUALITY_TOLERANCE, and the
+    median relative quality difference."""
+    same = [(a, b) for a, b in pairs if a[0] == b[0]]
+    fc = [abs(b[1] - a[1]) / a[1] if a[1] else 0.0 for a, b in same if a[0] == FORCE_CLOSURE]
+    return {"runs": len(pairs), "outcome_agreement": round(len(same) / len(pairs), 4) if pairs else None,
+            "force_closure_both": len(fc),
+            "quality_within_2pct_share": round(sum(d <= QUALITY_TOLERANCE for d in fc) / len(fc), 4) if fc else None,
+            "quality_rel_diff_p50": round(statistics.median(fc), 4) if fc else None}
+
+
+def study(jobs, progress: bool = False) -> dict:
+    """The 5-s episodes of `jobs` (dynamic learning jobs: one episode each) watched by every rule of RULES."""
+    finals, watches, durations = [], [], []
+    for job in tqdm(jobs, desc="episodes", disable=not progress):
+        watch = EpisodeWatch(RULES, job.scheme.strategy)
+        (outcome,) = sweep.watched_episodes(job, watch)
+        if outcome.outcome in DISCARDS:
+            continue
+        finals.append(evaluation(outcome, job.scheme.strategy))
+        durations.append(outcome.sim_time_s)
+        watches.append(watch)
+    result = {"approaches": len(jobs), "ran": len(finals), "cuts": {}, "rules": {}}
+    for cut in CUTS_S:
+        result["cuts"][f"{cut:g}s"] = compare([(f, w.cuts[cut]) for f, w in zip(finals, watches) if cut in w.cuts])
+    for name in RULES:
+        row = compare([(f, w.decisions.get(name, f)) for f, w in zip(finals, watches)])
+        times = [w.decided_s[name] for w in watches if name in w.decided_s]
+        row["decided_early_share"] = round(len(times) / len(watches), 4) if watches else None
+        row["decision_time_s_median"] = round(statistics.median(times), 3) if times else None
+        row["sim_time_s_mean"] = round(statistics.mean(w.decided_s.get(name, d) for w, d in zip(watches, durations)),
+                                       3) if watches else None
+        result["rules"][name] = row
+    return result
+
+
+def run(args) -> dict:
+    settings = load_node_params("experience")
+    n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
+    grid = approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
+                                     standoff_m=float(settings["standoff_m"]))
+    result = {"object": args.object, "variant": args.variant, "stride": args.stride,
+              "quality_tolerance": QUALITY_TOLERANCE, "load_avg_1min_start": round(os.getloadavg()[0], 2),
+              "grasps": {}}
+    for grasp in args.grasps:
+        start = time.perf_counter()
+        jobs = sweep.learn_jobs(args.object, grasp, DYNAMIC, args.variant, grid, settings)[::args.stride]
+        result["grasps"][grasp] = dict(study(jobs, not args.json), wall_time_s=round(time.perf_counter() - start, 1))
+    result["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
+    return result
