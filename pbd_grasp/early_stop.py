@@ -47,6 +47,13 @@ class EarlyStop:
         return EarlyStopJudge(self)
 
 
+# The rules a sweep can name (`pbd-grasp learn --early-stop [NAME]`), measured against the 5-s episode
+# over the 1,377 rice-box approaches (`pbd-grasp bench stopping`, fingertip / wrap): 'default' gives
+# the same outcome in 97.8 / 98.1 % and simulates 2.9 s per episode; 'strict' (joints slower than
+# 0.003 rad/s) 99.5 / 99.5 % and 3.8-3.9 s.
+NAMED_RULES = {"default": EarlyStop(), "strict": EarlyStop(speed_rad_s=0.003)}
+
+
 class EarlyStopJudge:
     """Applies EarlyStop to one episode (`update`); `decision` and `decided_at_s` once decided."""
 

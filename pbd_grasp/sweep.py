@@ -28,7 +28,7 @@ from typing import Callable, Iterable, Sequence
 from tqdm import tqdm
 
 from pbd_grasp import experience, sim_settings
-from pbd_grasp.early_stop import EarlyStop
+from pbd_grasp.early_stop import NAMED_RULES
 from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
 from pbd_grasp.vocabulary import (
     DYNAMIC,
@@ -58,6 +58,10 @@ def barrett_scheme(barrett_grasp: str, mapping_path: str | Path | None = None) -
     return GraspMapping.load(mapping_path).barrett_scheme(barrett_grasp)
 
 
+# GraspJob.early_stop in the key as the bool it was before the rules had names
+_LEGACY_EARLY_STOP = {"": False, "default": True}
+
+
 @dataclass(frozen=True)
 class GraspJob:
     """One approach to test (the unit of work of a sweep).
@@ -71,8 +75,10 @@ class GraspJob:
     (derived): the job's settings where they differ from sim_settings.REFERENCE, what it runs with,
     its key holds and its rows store (sim_params); fixed_hand: the hand is placed for the believed
     pose and does not re-approach the object where it stands (HandSimulator.place_hand; paper Fig.
-    10). settings and fixed_hand enter the key only when not empty / set, so jobs of the reference
-    model keep the keys of databases made before the two existed.
+    10); early_stop: the name of the early-stop rule (pbd_grasp.early_stop.NAMED_RULES) that may
+    end a dynamic episode, '' = the whole episode. settings and fixed_hand enter the key only when
+    not empty / set, and early_stop '' / 'default' as False / True, so jobs of the reference model
+    keep the keys of databases made before these existed.
     """
 
     object_name: str
@@ -86,7 +92,7 @@ class GraspJob:
     purpose: str = experience.LEARN
     source_id: int | None = None
     seed: int = 0
-    early_stop: bool = False
+    early_stop: str = ""
     sim: tuple = ()
     fixed_hand: bool = False
     settings: tuple = field(init=False, compare=False)
@@ -96,17 +102,27 @@ class GraspJob:
         require(self.object_name, OBJECTS, "object")
         require(self.variant, VARIANTS, "variant")
         require(self.mode, MODES, "mode")
+        if self.early_stop:
+            require(self.early_stop, tuple(NAMED_RULES), "early-stop rule")
         retractions = tuple(float(v) for v in self.retractions_m)
         if any(not (r >= 0.0) for r in retractions):
             raise ValueError(f"retractions_m must be distances >= 0 [m], got {retractions!r}")
         object.__setattr__(self, "retractions_m", retractions)
         object.__setattr__(self, "sim", sim_settings.checked(self.sim))
         object.__setattr__(self, "settings", sim_settings.overrides(self.sim, self.mode))
-        identity = [(f.name, self.settings if f.name == "sim" else getattr(self, f.name)) for f in fields(self)
+        identity = [(f.name, self._identity_value(f.name)) for f in fields(self)
                     if f.name not in ("key", "settings")
                     and not (f.name == "sim" and not self.settings or f.name == "fixed_hand" and not self.fixed_hand)]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
         object.__setattr__(self, "key", digest)
+
+    def _identity_value(self, name: str):
+        """A field's value in the job's key (see the class docstring)."""
+        if name == "sim":
+            return self.settings
+        if name == "early_stop":
+            return _LEGACY_EARLY_STOP.get(self.early_stop, self.early_stop)
+        return getattr(self, name)
 
     def believed_pose(self) -> TablePose | None:
         """The pose the hand plans with, None when it is the true pose."""
@@ -142,7 +158,7 @@ def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcom
     from pbd_grasp.execution import run_episode
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
-    rules = EarlyStop() if job.early_stop else None
+    rules = NAMED_RULES[job.early_stop] if job.early_stop else None
     return run_episode(sim, plan.with_retraction(retraction_m), controller=process_controller(), early_stop=rules,
                        fixed_hand=job.fixed_hand, watch=watch)[0]
 
@@ -358,17 +374,18 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
 
 def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
                approaches: Iterable[Approach], settings: dict,
-               mapping_path: str | Path | None = None, early_stop: bool = False,
+               mapping_path: str | Path | None = None, early_stop: str = "",
                sim: tuple = ()) -> list[GraspJob]:
     """The learning jobs of one (object, variant, Barrett grasp, mode): one job per approach.
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
     another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used);
-    sim: simulator overrides (GraspJob.sim)."""
+    sim: simulator overrides (GraspJob.sim); early_stop: a rule of early_stop.NAMED_RULES ('': the
+    whole episode), dynamic mode only."""
     scheme = barrett_scheme(grasp, mapping_path)
     retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
     return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
                      seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a),
-                     early_stop=early_stop and mode == DYNAMIC, sim=sim)
+                     early_stop=early_stop if mode == DYNAMIC else "", sim=sim)
             for a in approaches]

@@ -58,6 +58,7 @@ BAD = [
     ("grasp --pose 0 0 1e300", "--pose: must be within"),
     ("grasp --preshape 0 0 0 3", "preshape_rad[3] must be within [0, 2.44346]"),
     ("learn --object rice_box --grasp wrap --grid 0 0 0", "--grid: must be within [1, 1000], got 0"),
+    ("learn --object rice_box --grasp wrap --early-stop fastest", "--early-stop: invalid choice: 'fastest'"),
     ("learn --object rice_box --grasp wrap --workers -1", "--workers: must be within [0, 256], got -1"),
     ("learn --object rice_box --grasp wrap --mapping /no/such.yaml", "--mapping: /no/such.yaml is not a readable file"),
     ("learn --object rice_box --grasp wrap --db {not_sqlite}", "is not an SQLite database"),

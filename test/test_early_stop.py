@@ -154,7 +154,7 @@ def test_the_stopping_study_sees_what_separate_early_stopped_runs_of_the_sweep_g
     compared = 0
     for grasp in ("two_finger_thumb", "wrap"):
         five_s, early = (sweep.learn_jobs("rice_box", grasp, "dynamic", "detailed", grid, settings, early_stop=e)
-                         for e in (False, True))
+                         for e in ("", "default"))
         for full_job, early_job in zip(five_s, early):
             watch = EpisodeWatch({"default": RULES, "looser": looser}, full_job.scheme.strategy)
             (watched,) = sweep.watched_episodes(full_job, watch)

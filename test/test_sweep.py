@@ -156,3 +156,21 @@ def test_simulator_overrides_are_checked_stored_and_dynamic_only_ones_leave_kine
         job("kinematic", sim={"reach_m": -1.0})
     (row,) = sweep.run_job(job("kinematic", sim={"object_scale": [0.8, 0.8, 0.8]}))
     assert row["sim_params"] == '{"object_scale": [0.8, 0.8, 0.8]}' and row["outcome"] in OUTCOMES
+
+
+def test_named_early_stop_rules_are_checked_and_databases_of_the_bool_option_keep_their_keys():
+    """Keys computed by 813dfc0, when early_stop was a bool: a database learned then (with or without
+    --early-stop) resumes instead of running every job again beside its old rows."""
+    settings = load_node_params("experience")
+    grid = approaches.spherical_grid(3, 4, 2, theta_range_rad=tuple(settings["theta_range_rad"]),
+                                     standoff_m=float(settings["standoff_m"]))[:2]
+    keys = lambda rule: [j.key for j in sweep.learn_jobs(  # noqa: E731
+        "rice_box", "wrap", "dynamic", "detailed", grid, settings, early_stop=rule)]
+    assert keys("") == ["98ad8cb5d49907614e816cc3", "d579d3cc8b6e0ecb17c81413"]
+    assert keys("default") == ["25334a28eecf479fe6924960", "e720f2bf1ae4080b77342a37"]
+    assert len(set(keys("strict")) | set(keys("default")) | set(keys(""))) == 6
+    (kinematic,) = sweep.learn_jobs("rice_box", "wrap", "kinematic", "detailed", grid[:1], settings,
+                                    early_stop="strict")
+    assert kinematic.early_stop == "" and kinematic.key == "9c1d73bc29941e3badb0afc7"  # dynamic only
+    with pytest.raises(ValueError, match="early-stop rule"):
+        keys("fastest")

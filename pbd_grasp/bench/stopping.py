@@ -21,17 +21,16 @@ from tqdm import tqdm
 
 from pbd_grasp import approaches, sweep
 from pbd_grasp import argtypes as _args
-from pbd_grasp.early_stop import EarlyStop
+from pbd_grasp.early_stop import NAMED_RULES, EarlyStop
 from pbd_grasp.execution import WATCH_EVERY_TICKS
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import BARRETT_GRASPS, DISCARDS, DYNAMIC, FORCE_CLOSURE, OBJECTS, PRECISION, TICK_S
 
 QUALITY_TOLERANCE = 0.02  # relative epsilon difference counted as the same quality
 CUTS_S = (2.0, 3.0, 4.0, 4.5, 4.9)  # the 5-s episode evaluated at these times [s]
-RULES = {  # name: the thresholds that differ from EarlyStop()'s
-    "default": EarlyStop(),
+RULES = {  # the named rules of the sweeps, and variants named by what differs from EarlyStop()'s thresholds
+    **NAMED_RULES,
     "hold_0.5s": EarlyStop(hold_s=0.5),
-    "joints_0.003": EarlyStop(speed_rad_s=0.003),
     "object_0.0003": EarlyStop(object_speed_m_s=0.0003, object_turn_rad_s=0.003),
     "joints_0.003_hold_0.5s": EarlyStop(speed_rad_s=0.003, hold_s=0.5),
     "all_tight": EarlyStop(speed_rad_s=0.003, hold_s=0.5, object_speed_m_s=0.0003, object_turn_rad_s=0.003),

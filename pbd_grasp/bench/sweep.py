@@ -62,7 +62,8 @@ def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> li
     n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
     grid = approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
                                      standoff_m=float(settings["standoff_m"]))
-    return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings, early_stop=early_stop)
+    return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
+                            early_stop="default" if early_stop else "")
 
 
 def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:

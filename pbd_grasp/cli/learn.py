@@ -11,6 +11,7 @@ import sys
 
 from pbd_grasp import approaches, experience, sweep
 from pbd_grasp import argtypes as _args
+from pbd_grasp.early_stop import NAMED_RULES
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import (
     BARRETT_GRASPS,
@@ -45,9 +46,11 @@ def register(subparsers) -> None:
     p.add_argument("--db", type=_args.sqlite_db, help="SQLite file (default: experience.default_db_path())")
     p.add_argument("--seed", type=_args.seed, help="sweep seed (default from config/experience.yaml)")
     p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
-    p.add_argument("--early-stop", action="store_true",
+    p.add_argument("--early-stop", nargs="?", const="default", default="", choices=tuple(NAMED_RULES),
+                   metavar="RULE",
                    help="dynamic mode: end each episode once its outcome is decided (pbd_grasp.early_stop) "
-                        "instead of after the paper's 5 s")
+                        "instead of after the paper's 5 s; RULE 'default' (the faster, without RULE) or "
+                        "'strict' (closer to the 5-s outcome: `pbd-grasp bench stopping`)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
     p.set_defaults(func=run)
