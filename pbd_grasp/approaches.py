@@ -13,6 +13,7 @@ sweep built from them is reproducible.
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 
@@ -66,6 +67,14 @@ def spherical_grid(n_theta: int = 9, n_phi: int = 17, n_psi: int = 9,
             for t in _samples(n_theta, lo, hi, endpoint=True)
             for p in _samples(n_phi, 0.0, 2 * math.pi, endpoint=False)
             for s in _samples(n_psi, 0.0, 2 * math.pi, endpoint=False)]
+
+
+def configured_grid(settings: dict, counts: Sequence[int] | None = None) -> list[Approach]:
+    """`spherical_grid` of config/experience.yaml (`settings`: its n_theta, n_phi, n_psi,
+    theta_range_rad, standoff_m); counts (n_theta, n_phi, n_psi) replace its counts."""
+    n = counts or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
+    return spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
+                          standoff_m=float(settings["standoff_m"]))
 
 
 def approach_from_offset(offset_m: np.ndarray, psi_rad: float) -> Approach:

@@ -148,8 +148,7 @@ def test_the_stopping_study_sees_what_separate_early_stopped_runs_of_the_sweep_g
     from pbd_grasp.bench.stopping import EpisodeWatch, evaluation
 
     settings = load_node_params("experience")
-    grid = approaches.spherical_grid(3, 4, 2, theta_range_rad=tuple(settings["theta_range_rad"]),
-                                     standoff_m=float(settings["standoff_m"]))
+    grid = approaches.configured_grid(settings, (3, 4, 2))
     looser = EarlyStop(hold_s=0.1, every_ticks=20)
     compared = 0
     for grasp in ("two_finger_thumb", "wrap"):

@@ -162,8 +162,7 @@ def test_named_early_stop_rules_are_checked_and_databases_of_the_bool_option_kee
     """Keys computed by 813dfc0, when early_stop was a bool: a database learned then (with or without
     --early-stop) resumes instead of running every job again beside its old rows."""
     settings = load_node_params("experience")
-    grid = approaches.spherical_grid(3, 4, 2, theta_range_rad=tuple(settings["theta_range_rad"]),
-                                     standoff_m=float(settings["standoff_m"]))[:2]
+    grid = approaches.configured_grid(settings, (3, 4, 2))[:2]
     keys = lambda rule: [j.key for j in sweep.learn_jobs(  # noqa: E731
         "rice_box", "wrap", "dynamic", "detailed", grid, settings, early_stop=rule)]
     assert keys("") == ["98ad8cb5d49907614e816cc3", "d579d3cc8b6e0ecb17c81413"]

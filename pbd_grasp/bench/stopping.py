@@ -120,9 +120,7 @@ def study(jobs, progress: bool = False) -> dict:
 
 def run(args) -> dict:
     settings = load_node_params("experience")
-    n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
-    grid = approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
-                                     standoff_m=float(settings["standoff_m"]))
+    grid = approaches.configured_grid(settings, args.grid)
     result = {"object": args.object, "variant": args.variant, "stride": args.stride,
               "quality_tolerance": QUALITY_TOLERANCE, "load_avg_1min_start": round(os.getloadavg()[0], 2),
               "grasps": {}}

@@ -59,9 +59,7 @@ def add_arguments(parser) -> None:
 
 
 def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
-    n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
-    grid = approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
-                                     standoff_m=float(settings["standoff_m"]))
+    grid = approaches.configured_grid(settings, args.grid)
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
                             early_stop="default" if early_stop else "")
 

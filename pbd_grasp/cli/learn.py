@@ -68,9 +68,7 @@ def make_approaches(args, settings: dict) -> list:
     """The approaches the command line asks for."""
     standoff = float(settings["standoff_m"])
     if args.generator == "spherical":
-        n = args.grid or (settings["n_theta"], settings["n_phi"], settings["n_psi"])
-        return approaches.spherical_grid(*n, theta_range_rad=tuple(settings["theta_range_rad"]),
-                                         standoff_m=standoff)
+        return approaches.configured_grid(settings, args.grid)
     if args.generator == "cartesian":
         return approaches.cartesian_grid(args.spacing, standoff, settings["n_psi"])
     return approaches.random_displacements(args.count, settings["seed"], standoff)

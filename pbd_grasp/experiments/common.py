@@ -65,9 +65,8 @@ class Context:
         simulator overrides `sim` (of the defaults: GraspJob.sim) and, for an ablation, another execution `scheme`
         and `purpose` (rows that are not 'learn' never count as learned grasps)."""
         s = self.settings
-        grid = approaches.spherical_grid(s["n_theta"], s["n_phi"], s["n_psi"],
-                                         tuple(s["theta_range_rad"]), float(s["standoff_m"]))
-        jobs = sweep.learn_jobs(object_name, grasp, mode, variant, grid, s, self.mapping, sim=sim)
+        jobs = sweep.learn_jobs(object_name, grasp, mode, variant, approaches.configured_grid(s), s, self.mapping,
+                                sim=sim)
         if scheme is not None or purpose != experience.LEARN:
             jobs = [replace(j, scheme=scheme or j.scheme, purpose=purpose) for j in jobs]
         return jobs
