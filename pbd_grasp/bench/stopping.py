@@ -8,8 +8,8 @@ and at fixed cut times: the same numbers as separate early-stopped runs (the rul
 simulation), for one episode's cost. Per variant: outcome agreement with the 5-s episode over the
 approaches that ran, the share of force-closure grasps (in both) whose quality (the sweep's: epsilon
 for power, volume for precision grasps) is within 2 %, the share decided early, the median simulated
-time at the decision and the mean simulated time per episode (undecided episodes run the whole 5 s).
-bench sweep's goals: >= 99 % same outcome, quality within 2 %.
+time at the decision and the mean simulated time per episode (undecided episodes run the whole 5 s);
+the statistics and goals of bench sweep (`compare`): >= 99 % same outcome, quality within 2 %.
 """
 from __future__ import annotations
 
@@ -21,12 +21,12 @@ from tqdm import tqdm
 
 from pbd_grasp import approaches, sweep
 from pbd_grasp import argtypes as _args
+from pbd_grasp.bench.sweep import GOALS, compare
 from pbd_grasp.early_stop import NAMED_RULES, EarlyStop
 from pbd_grasp.execution import WATCH_EVERY_TICKS
 from pbd_grasp.parameters import load_node_params
-from pbd_grasp.vocabulary import BARRETT_GRASPS, DISCARDS, DYNAMIC, FORCE_CLOSURE, OBJECTS, PRECISION, TICK_S
+from pbd_grasp.vocabulary import BARRETT_GRASPS, DISCARDS, DYNAMIC, OBJECTS, PRECISION, TICK_S
 
-QUALITY_TOLERANCE = 0.02  # relative epsilon difference counted as the same quality
 CUTS_S = (2.0, 3.0, 4.0, 4.5, 4.9)  # the 5-s episode evaluated at these times [s]
 RULES = {  # the named rules of the sweeps, and variants named by what differs from EarlyStop()'s thresholds
     **NAMED_RULES,
@@ -81,18 +81,6 @@ def evaluation(outcome, strategy: str) -> tuple[str, float]:
     return outcome.outcome, outcome.volume_l1 if strategy == PRECISION else outcome.epsilon_l1
 
 
-def compare(pairs: list[tuple[tuple[str, float], tuple[str, float]]]) -> dict:
-    """Agreement of (5-s evaluation, other evaluation) pairs, each (outcome, quality): the shares of
-    the same outcome and of force closure in both with the quality within QUALITY_TOLERANCE, and the
-    median relative quality difference."""
-    same = [(a, b) for a, b in pairs if a[0] == b[0]]
-    fc = [abs(b[1] - a[1]) / a[1] if a[1] else 0.0 for a, b in same if a[0] == FORCE_CLOSURE]
-    return {"runs": len(pairs), "outcome_agreement": round(len(same) / len(pairs), 4) if pairs else None,
-            "force_closure_both": len(fc),
-            "quality_within_2pct_share": round(sum(d <= QUALITY_TOLERANCE for d in fc) / len(fc), 4) if fc else None,
-            "quality_rel_diff_p50": round(statistics.median(fc), 4) if fc else None}
-
-
 def study(jobs, progress: bool = False) -> dict:
     """The 5-s episodes of `jobs` (dynamic learning jobs: one episode each) watched by every rule of RULES."""
     finals, watches, durations = [], [], []
@@ -122,7 +110,8 @@ def run(args) -> dict:
     settings = load_node_params("experience")
     grid = approaches.configured_grid(settings, args.grid)
     result = {"object": args.object, "variant": args.variant, "stride": args.stride,
-              "quality_tolerance": QUALITY_TOLERANCE, "load_avg_1min_start": round(os.getloadavg()[0], 2),
+              "quality_tolerance": GOALS["early_stop_quality_tolerance"],
+              "load_avg_1min_start": round(os.getloadavg()[0], 2),
               "grasps": {}}
     for grasp in args.grasps:
         start = time.perf_counter()

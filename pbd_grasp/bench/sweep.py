@@ -94,35 +94,44 @@ def _comparable(db: Path, jobs) -> list[tuple]:
     return [tuple((k, row[k]) for k in row.keys() if k not in VOLATILE) for j in jobs for row in by_key.get(j.key, [])]
 
 
+def quality_difference(full: float, other: float) -> float:
+    """Relative difference of a quality from the 5-s episode's `full` (0.0 when full is 0)."""
+    return abs(other - full) / full if full else 0.0
+
+
+def compare(pairs) -> dict:
+    """How episodes decide against the 5-s ones: `pairs` of ((outcome, quality) of the 5-s episode,
+    (outcome, quality) of the other) for the approaches that ran. The share of the same outcome; of
+    the force-closure grasps in both, how many have their quality within the goal's tolerance and the
+    p50 / p95 of the relative quality difference."""
+    ran = len(pairs)
+    same = [(a, b) for a, b in pairs if a[0] == b[0]]
+    diff = sorted(quality_difference(a[1], b[1]) for a, b in same if a[0] == FORCE_CLOSURE)
+    within = sum(d <= GOALS["early_stop_quality_tolerance"] for d in diff)
+    return {"ran": ran, "outcome_agreement": round(len(same) / ran, 4) if ran else None,
+            "force_closure_both": len(diff), "quality_within_2pct": within,
+            "quality_within_2pct_share": round(within / len(diff), 4) if diff else None,
+            "quality_rel_diff_p50": round(diff[len(diff) // 2], 4) if diff else None,
+            "quality_rel_diff_p95": round(diff[int(0.95 * len(diff))], 4) if diff else None}
+
+
 def agreement(full: list, early: list) -> dict:
-    """How the early-stopped episodes (rows, one per approach) decide against the 5-s ones (same order)."""
-    ran = disagree = fc_both = within = 0
-    quality_diff, sim_s, listed = [], [], []
+    """How the early-stopped episodes (rows, one per approach) decide against the 5-s ones (same
+    order): `compare`, the median simulated time of the early-stopped episodes and each disagreement."""
+    pairs, sim_s, listed = [], [], []
     for a, b in zip(full, early):
         if a["outcome"] in DISCARDS:
             continue
-        ran += 1
+        pairs.append(((a["outcome"], a["quality"]), (b["outcome"], b["quality"])))
         sim_s.append(b["sim_time_s"])
         approach = [round(a[k], 4) for k in ("theta_rad", "phi_rad", "psi_rad")]
         if a["outcome"] != b["outcome"]:
-            disagree += 1
             listed.append({"approach": approach, "5s": a["outcome"], "early": b["outcome"], "message": b["message"]})
-        elif a["outcome"] == FORCE_CLOSURE:
-            fc_both += 1
-            rel = abs(b["quality"] - a["quality"]) / a["quality"] if a["quality"] else 0.0
-            quality_diff.append(rel)
-            if rel <= GOALS["early_stop_quality_tolerance"]:
-                within += 1
-            else:
-                listed.append({"approach": approach, "5s_quality": round(a["quality"], 5),
-                               "early_quality": round(b["quality"], 5), "message": b["message"]})
-    quality_diff.sort()
-    return {"ran": ran, "outcome_agreement": round((ran - disagree) / ran, 4) if ran else None,
-            "force_closure_both": fc_both, "quality_within_2pct": within,
-            "quality_within_2pct_share": round(within / fc_both, 4) if fc_both else None,
-            "quality_rel_diff_p50": round(quality_diff[len(quality_diff) // 2], 4) if quality_diff else None,
-            "quality_rel_diff_p95": round(quality_diff[int(0.95 * len(quality_diff))], 4) if quality_diff else None,
-            "early_sim_time_s_median": round(statistics.median(sim_s), 3) if sim_s else None,
+        elif a["outcome"] == FORCE_CLOSURE and \
+                quality_difference(a["quality"], b["quality"]) > GOALS["early_stop_quality_tolerance"]:
+            listed.append({"approach": approach, "5s_quality": round(a["quality"], 5),
+                           "early_quality": round(b["quality"], 5), "message": b["message"]})
+    return {**compare(pairs), "early_sim_time_s_median": round(statistics.median(sim_s), 3) if sim_s else None,
             "disagreements": listed}
 
 
