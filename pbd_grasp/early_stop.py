@@ -7,6 +7,10 @@ speed (the simulator knows it):
   rest'): after the first contact and the end of the force ramp, every actuated joint moves slower
   than `speed_rad_s` and the target slower than `object_speed_m_s` / `object_turn_rad_s`, for `hold_s`
   without a break: nothing moves, so the contacts, hence outcome and quality, stay as they are;
+- blocked (decision 'at rest'): before any pad contact, the same stillness for `hold_s`: the fingers
+  are stopped by something other than their pads (the palm's or a link's contact with the target, the
+  table) under the constant closing command of that phase, which the controller keeps after its
+  close timeout too, so nothing changes until the 5-s episode ends;
 - hopeless: after the first contact every pad reads less than `contact_n` for `lost_s` (the object
   slipped out), or, before any contact, every finger's proximal joint is within `limit_margin_rad` of
   its limit (the fingers closed on nothing).
@@ -49,8 +53,8 @@ class EarlyStop:
 
 # The rules a sweep can name (`pbd-grasp learn --early-stop [NAME]`), measured against the 5-s episode
 # over the 1,377 rice-box approaches (`pbd-grasp bench stopping`, fingertip / wrap): 'default' gives
-# the same outcome in 97.8 / 98.1 % and simulates 2.9 s per episode; 'strict' (joints slower than
-# 0.003 rad/s) 99.5 / 99.5 % and 3.8-3.9 s.
+# the same outcome in 97.8 / 98.1 % and simulates 2.7-2.8 s per episode; 'strict' (joints slower than
+# 0.003 rad/s) 99.5 / 99.5 % and 3.7-3.8 s.
 NAMED_RULES = {"default": EarlyStop(), "strict": EarlyStop(speed_rad_s=0.003)}
 
 
@@ -77,22 +81,28 @@ class EarlyStopJudge:
             q = state.q_rad.tolist()
             if min(q[1], q[2], q[3]) >= sim.proximal_limit_rad - r.limit_margin_rad:
                 return self._decide(DECIDED_HOPELESS, time_s)
-            return ""
+            return self._decide(DECIDED_AT_REST, time_s) if self._held_still(time_s, state, sim) else ""
         if max(state.tactile_n.tolist()) < r.contact_n:
             self._lost_since = time_s if self._lost_since is None else self._lost_since
             if time_s - self._lost_since >= r.lost_s:
                 return self._decide(DECIDED_HOPELESS, time_s)
         else:
             self._lost_since = None
-        if controller.phase in _AFTER_RAMP and self._at_rest(state, sim):
-            self._rest_since = time_s if self._rest_since is None else self._rest_since
-            if time_s - self._rest_since >= r.hold_s:
-                target = controller.force_setpoint_n
-                on_target = abs(controller.grasp_force_n - target) <= r.band * target
-                return self._decide(DECIDED_SETTLED if on_target else DECIDED_AT_REST, time_s)
-        else:
+        if controller.phase not in _AFTER_RAMP:
             self._rest_since = None
+        elif self._held_still(time_s, state, sim):
+            target = controller.force_setpoint_n
+            on_target = abs(controller.grasp_force_n - target) <= r.band * target
+            return self._decide(DECIDED_SETTLED if on_target else DECIDED_AT_REST, time_s)
         return ""
+
+    def _held_still(self, time_s: float, state, sim) -> bool:
+        """At rest (`_at_rest`) now and at every judgement of the last hold_s."""
+        if not self._at_rest(state, sim):
+            self._rest_since = None
+            return False
+        self._rest_since = time_s if self._rest_since is None else self._rest_since
+        return time_s - self._rest_since >= self.rules.hold_s
 
     def _at_rest(self, state, sim) -> bool:
         r = self.rules

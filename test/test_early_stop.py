@@ -78,7 +78,8 @@ def test_at_rest_off_the_set_point_is_decided_but_not_called_settled():
 
 def test_nothing_is_decided_while_the_force_ramps_or_anything_moves():
     assert decide([Tick(phase=RAMPING) for _ in range(100)])[0] == ""
-    assert decide([Tick(phase=CLOSING, contact_time_s=None) for _ in range(100)])[0] == ""
+    closing = np.array([0.0, 0.3, 0.3, 0.3])
+    assert decide([Tick(phase=CLOSING, contact_time_s=None, qd_rad_s=closing) for _ in range(100)])[0] == ""
     assert decide([Tick(qd_rad_s=np.array([0.0, 0.02, 0.0, 0.0])) for _ in range(100)])[0] == ""
     assert decide([Tick(object_speed=(0.002, 0.0)) for _ in range(100)])[0] == ""
     assert decide([Tick(object_speed=(0.0, 0.02)) for _ in range(100)])[0] == ""
@@ -99,11 +100,25 @@ def test_every_pad_lost_for_the_lost_time_is_hopeless_a_shorter_loss_is_not():
 
 
 def test_fingers_closed_on_nothing_are_hopeless():
-    open_hand = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.array([0.0, 1.0, 1.0, 1.0]))
-    closed = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.full(4, LIMIT_RAD - 0.005))
+    open_hand = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.array([0.0, 1.0, 1.0, 1.0]),
+                     qd_rad_s=np.full(4, 0.3))
+    closed = Tick(phase=CLOSING, contact_time_s=None, q_rad=np.full(4, LIMIT_RAD - 0.005), qd_rad_s=np.full(4, 0.3))
     assert decide([open_hand] * 100)[0] == ""
     decision, at = decide([open_hand] * 30 + [closed])
     assert decision == DECIDED_HOPELESS and at == pytest.approx(0.3)
+
+
+def test_fingers_blocked_before_any_pad_contact_are_decided_at_rest_after_the_hold_time():
+    """Stopped by the palm, a link or the table under the constant closing command: nothing changes."""
+    closing = Tick(phase=CLOSING, contact_time_s=None, tactile_n=np.zeros(3), qd_rad_s=np.full(4, 0.3))
+    blocked = Tick(phase=CLOSING, contact_time_s=None, tactile_n=np.zeros(3))
+    timed_out = Tick(phase=FAILED, contact_time_s=None, tactile_n=np.zeros(3))
+    decision, at = decide([closing] * 40 + [blocked] * 50)
+    assert decision == DECIDED_AT_REST and one_judgement_after(0.4 + RULES.hold_s, at)
+    decision, at = decide([closing] * 40 + [blocked] * 10 + [timed_out] * 50)  # the close timeout changes nothing
+    assert decision == DECIDED_AT_REST and one_judgement_after(0.4 + RULES.hold_s, at)
+    creeping = Tick(phase=CLOSING, contact_time_s=None, tactile_n=np.zeros(3), object_speed=(0.002, 0.0))
+    assert decide([closing] * 40 + [creeping] * 100)[0] == ""
 
 
 def test_the_decision_is_kept():
