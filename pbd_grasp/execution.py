@@ -168,7 +168,8 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
                                 wall_time_s=time.perf_counter() - wall_start,
                                 final_q_rad=np.array(state.q_rad),
                                 message=f"MuJoCo diverged at t = {state.time_s:.3f} s"), log
-    outcome = sim.evaluate()
+    # the early-stop judge may have evaluated this very state already
+    outcome = judge.outcome if judge is not None and judge.outcome is not None else sim.evaluate()
     outcome.sim_time_s = state.time_s - t_start
     outcome.wall_time_s = time.perf_counter() - wall_start
     verdict = controller.phase if not controller.failed else f"failed ({controller.failure})"

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from pbd_grasp.control import ControllerParams
-from pbd_grasp.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, EarlyStop
+from pbd_grasp.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, NAMED_RULES, EarlyStop
 from pbd_grasp.execution import run_episode
 from pbd_grasp.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.parameters import load_node_params
@@ -44,9 +45,15 @@ class Tick:
     qd_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(4))
     tactile_n: np.ndarray = field(default_factory=lambda: np.array([2.0, 2.0, 1.0]))
     object_speed: tuple[float, float] = (0.0, 0.0)
+    outcome: str = FORCE_CLOSURE  # what the simulator's evaluation of the grasp would say now
+    evaluations: list = field(default_factory=list)  # the times it was asked (one entry each)
 
     def target_speed(self) -> tuple[float, float]:
         return self.object_speed
+
+    def evaluate(self):
+        self.evaluations.append(1)
+        return SimpleNamespace(outcome=self.outcome)
 
     @property
     def proximal_limit_rad(self) -> float:
@@ -121,6 +128,24 @@ def test_fingers_blocked_before_any_pad_contact_are_decided_at_rest_after_the_ho
     assert decide([closing] * 40 + [creeping] * 100)[0] == ""
 
 
+def test_a_grasp_at_rest_is_decided_at_once_if_force_closure_else_only_once_the_joints_are_slower():
+    """Joints between confirm_speed_rad_s (0.003) and speed_rad_s (0.01): a force-closure grasp is
+    settled after hold_s (evaluated once); one that is not waits until the joints are slower than
+    0.003 rad/s for hold_s, however long it was at rest before."""
+    creeping = np.array([0.0, 0.005, 0.0, 0.0])
+    closed = Tick(qd_rad_s=creeping)
+    decision, at = decide([closed] * 50)
+    assert decision == DECIDED_SETTLED and one_judgement_after(RULES.hold_s, at) and len(closed.evaluations) == 1
+    open_ = Tick(qd_rad_s=creeping, outcome=FAILED)
+    slower = Tick(outcome=FAILED)
+    assert decide([open_] * 100)[0] == ""
+    decision, at = decide([open_] * 60 + [slower] * 40)
+    assert decision == DECIDED_SETTLED and one_judgement_after(0.6 + RULES.hold_s, at)
+    assert len(open_.evaluations) == 2 and not slower.evaluations  # one per run above, none once slower
+    decision, at = decide([open_] * 60 + [slower] * 40, NAMED_RULES["fast"])  # no confirmation
+    assert decision == DECIDED_SETTLED and one_judgement_after(RULES.hold_s, at)
+
+
 def test_the_decision_is_kept():
     judge = RULES.judge()
     judge.update(0.0, Tick(), Tick(), Tick())
@@ -140,13 +165,16 @@ def _episode(approach: Approach, params, early_stop):
     return run_episode(sim, plan, params=params, early_stop=early_stop)[0]
 
 
-@pytest.mark.parametrize("approach, outcome", [(Approach(math.pi / 2, 0.0, 0.0), FORCE_CLOSURE),
-                                               (Approach(0.8, 0.8, 0.0), FAILED)],
-                         ids=["side_force_closure", "oblique_failed"])
-def test_a_real_episode_stopped_early_gives_the_outcome_and_quality_of_the_whole_5_s(approach, outcome, params):
+@pytest.mark.parametrize("approach, outcome, rules", [
+    (Approach(math.pi / 2, 0.0, 0.0), FORCE_CLOSURE, RULES),
+    (Approach(0.8, 0.8, 0.0), FAILED, NAMED_RULES["fast"]),  # at rest, unconfirmed (the default waits: it creeps)
+    (Approach(0.8, 0.8, 0.8), FAILED, RULES),  # hopeless: every pad lost
+], ids=["side_force_closure", "oblique_failed_at_rest", "oblique_failed_hopeless"])
+def test_a_real_episode_stopped_early_gives_the_outcome_and_quality_of_the_whole_5_s(approach, outcome, rules,
+                                                                                     params):
     full = _episode(approach, params, None)
     assert full.outcome == outcome
-    early = _episode(approach, params, RULES)
+    early = _episode(approach, params, rules)
     assert full.sim_time_s == pytest.approx(5.0, abs=0.002)
     assert early.sim_time_s < 0.8 * full.sim_time_s and "decided early" in early.message
     assert early.outcome == full.outcome

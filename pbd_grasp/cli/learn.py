@@ -49,8 +49,10 @@ def register(subparsers) -> None:
     p.add_argument("--early-stop", nargs="?", const="default", default="", choices=tuple(NAMED_RULES),
                    metavar="RULE",
                    help="dynamic mode: end each episode once its outcome is decided (pbd_grasp.early_stop) "
-                        "instead of after the paper's 5 s; RULE 'default' (the faster, without RULE) or "
-                        "'strict' (closer to the 5-s outcome: `pbd-grasp bench stopping`)")
+                        "instead of after the paper's 5 s; RULE 'default' (without RULE: the 5-s outcome in "
+                        "~99 %% of the rice-box runs), 'fast' (no second look at a grasp at rest that is not "
+                        "force closure: ~98 %%, ~15 %% less simulated time) or 'strict' (every grasp held with "
+                        "slower joints: 99.5 %%, the slowest); `pbd-grasp bench stopping` measures them")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
     p.set_defaults(func=run)
