@@ -243,15 +243,17 @@ class Connection:
 
 
 class _DroppedConnections(logging.Filter):
-    """Drops tornado's report of a connection that broke under a callback (an OSError such as
-    distributed's CommClosedError, logged by 'tornado.application' with a traceback when the scheduler
-    goes away): SchedulerLost names the lost scheduler instead."""
+    """Drops reports of a connection that broke (an OSError such as distributed's CommClosedError)
+    logged with a traceback when the scheduler goes away: by 'tornado.application' (under a callback)
+    and by 'distributed.batched' ("Batched Comm Closed", at info level, seen in CI once the scheduler
+    died mid-send): SchedulerLost names the lost scheduler instead."""
 
     def filter(self, record: logging.LogRecord) -> bool:
         return not (record.exc_info and isinstance(record.exc_info[1], OSError))
 
 
-logging.getLogger("tornado.application").addFilter(_DroppedConnections())
+for _logger in ("tornado.application", "distributed.batched"):
+    logging.getLogger(_logger).addFilter(_DroppedConnections())
 
 
 @contextmanager
