@@ -21,7 +21,7 @@ import yaml
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
-from pbd_grasp.graph.client import CellRunning, GraphClient
+from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
 from pbd_grasp.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -118,6 +118,22 @@ class Cell:
 
     def call(self, srv_type, service: str, request, timeout_s: float):
         return self.client.call(srv_type, service, request, timeout_s)
+
+    def wait_for_phase_readers(self, timeout_s: float) -> None:
+        """Until object_recognizer subscribes to /demo/phase and this publisher has matched at least
+        the cell's readers of it (object_recognizer, recorders; other readers, possibly of an
+        incompatible QoS, do not count): a phase published before is lost (volatile). Its services
+        are up before that (it loads its model in between): seen in CI, 'scene before: nothing
+        within 15 s' after a 2.5-s graph-up, the recorder alone having the phase."""
+        node = self.client.node
+
+        def matched() -> bool:
+            cells = [r for r in node.get_subscriptions_info_by_topic("/demo/phase")
+                     if r.node_name == "object_recognizer" or r.node_name in RECORDER_NODES]
+            return any(r.node_name == "object_recognizer" for r in cells) and \
+                self.phase.get_subscription_count() >= len(cells)
+
+        self.client.spin_until(matched, timeout_s, "object_recognizer's subscription to /demo/phase")
 
     def publish_phase(self, phase: str) -> None:
         """Announce that the scene has reached `phase` now (images stamped from now on show it)."""
@@ -278,6 +294,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
         cell.client.refuse_twins(NODES)
+        cell.wait_for_phase_readers(up_s)
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")
