@@ -115,7 +115,7 @@ class EarlyStopJudge:
         held, slow = self._held_still(time_s, state, sim)
         if not held or (self._confirming and not slow):
             return False
-        if slow or self._confirming or not self._confirms:
+        if slow or not self._confirms:
             return True
         outcome = sim.evaluate()
         if outcome.outcome == FORCE_CLOSURE:

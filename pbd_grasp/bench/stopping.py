@@ -69,7 +69,8 @@ class EpisodeWatch:
         for name, judge in self._judges.items():
             if name not in self.decisions and tick % self._every[name] == 0 \
                     and judge.update(state.time_s, controller, state, sim):
-                self.decisions[name] = evaluation(sim.evaluate(), self._strategy)
+                evaluated = judge.outcome if judge.outcome is not None else sim.evaluate()  # as run_episode
+                self.decisions[name] = evaluation(evaluated, self._strategy)
                 self.decided_s[name] = round(elapsed_s, 3)
         cut = round(elapsed_s, 3)
         if cut in CUTS_S:
