@@ -1,4 +1,4 @@
-# The grasp-experience database and the learning sweeps (pbd_grasp.experience, pbd_grasp.sweep).
+# The grasp-experience database and the learning sweeps (pbd_grasp.planning.experience, pbd_grasp.learning.sweep).
 # Read by `pbd-grasp learn/evaluate` and by grasp_mapper (which retrieves approaches from the database).
 experience:
   ros__parameters:

@@ -1,4 +1,4 @@
-# THE human-to-Barrett grasp mapping (paper Fig. 1; docs/facts.md section 1), read by pbd_grasp.mapping.
+# THE human-to-Barrett grasp mapping (paper Fig. 1; docs/facts.md section 1), read by pbd_grasp.planning.mapping.
 # Ten human grasps of Cutkosky's taxonomy -> three BarrettHand grasps, each with its execution scheme:
 # preshape, strategy, retraction steps, force set-point and controller settings. Change it here only.
 #
@@ -66,7 +66,7 @@ human_grasps:
 # theta [rad] polar angle of the hand from the object's +z (0 = from above, pi/2 = from the side),
 # phi [rad] azimuth about the object's +z, psi [rad] hand roll, standoff [m] palm start distance from
 # the centre of mass. Chosen from the kinematic sweeps of the open-hand model (models/barrett_hand)
-# and checked kinematically and dynamically (pbd_grasp.execution.run_episode, precision grasps
+# and checked kinematically and dynamically (pbd_grasp.learning.execution.run_episode, precision grasps
 # retracted retractions x d as the mapper executes them); FC = force closure, k/d = kinematic/dynamic.
 # Wraps from the side across the short side (palm on the narrow face, F3 against F1/F2), the mug's
 # from the side opposite its handle (+x); fingertip grasps from above.

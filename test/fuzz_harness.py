@@ -19,8 +19,8 @@ import os
 import time
 from pathlib import Path
 
-from pbd_grasp import limits
 from pbd_grasp.graph.client import GraphTimeout
+from pbd_grasp.robot import limits
 
 BAD, OK, ANY = "bad", "ok", "any"
 BURST_S = 30.0  # the most wall time one burst may take [s] (2-8 s on 2 idle cores); then it stops short
@@ -134,7 +134,7 @@ def within(value, low: float, high: float) -> bool:
 
 
 def on_table(pose) -> bool:
-    """x, y on the table top and phi a bounded angle (pbd_grasp.limits)."""
+    """x, y on the table top and phi a bounded angle (pbd_grasp.robot.limits)."""
     hx, hy = limits.TABLE_HALF_EXTENT_M
     return within(pose.x, -hx, hx) and within(pose.y, -hy, hy) and within(pose.phi, -limits.MAX_ANGLE_RAD,
                                                                           limits.MAX_ANGLE_RAD)

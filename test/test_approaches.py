@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pbd_grasp import approaches as A
+from pbd_grasp.planning import approaches as A
 
 
 def direction(a):

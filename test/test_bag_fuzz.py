@@ -26,7 +26,7 @@ from rosbags.highlevel import AnyReader
 
 import pbd_grasp.cli
 from pbd_grasp.bag import BagError, MetadataError, open_checked
-from pbd_grasp.resources import share_path
+from pbd_grasp.infra.resources import share_path
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bag_mutants import KINDS, MCAP_DAMAGE, METADATA_DAMAGE, make  # noqa: E402

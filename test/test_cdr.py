@@ -1,4 +1,4 @@
-"""The lane's CDR templates (pbd_grasp.cdr) against rclpy's own serializer and decoder."""
+"""The lane's CDR templates (pbd_grasp.infra.cdr) against rclpy's own serializer and decoder."""
 import numpy as np
 import pytest
 from pbd_grasp_msgs.msg import HandCommand, TactileArray
@@ -6,7 +6,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import cdr
+from pbd_grasp.infra import cdr
 from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, PAD_NAMES
 
 RNG = np.random.default_rng(7)

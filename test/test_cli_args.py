@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from pbd_grasp.cli import main
-from pbd_grasp.procfs import children
+from pbd_grasp.infra.procfs import children
 
 NOT_SQLITE = Path(__file__)  # this file: not a database
 

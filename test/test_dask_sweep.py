@@ -1,4 +1,4 @@
-"""Sweeps on Dask distributed (pbd_grasp.cluster): a real LocalCluster and real `dask scheduler` /
+"""Sweeps on Dask distributed (pbd_grasp.learning.cluster): a real LocalCluster and real `dask scheduler` /
 `dask worker` processes give exactly the rows of the process pool; a worker SIGKILLed mid-sweep, Ctrl-C
 and a scheduler SIGKILLed mid-sweep lose and duplicate nothing, and a re-run completes the sweep."""
 import json
@@ -16,9 +16,10 @@ from pathlib import Path
 
 import pytest
 
-from pbd_grasp import approaches, cluster, experience, sweep
+from pbd_grasp.infra.resources import config_path
+from pbd_grasp.learning import cluster, sweep
 from pbd_grasp.parameters import load_node_params
-from pbd_grasp.resources import config_path
+from pbd_grasp.planning import approaches, experience
 
 SETTINGS = load_node_params("experience")
 LEARN = ("learn", "--object", "rice_box", "--grasp", "two_finger_thumb", "--variant", "detailed",
@@ -60,7 +61,7 @@ def wait_for(condition, timeout_s, what):
 
 @pytest.fixture(scope="module")
 def local2():
-    """A LocalCluster of two worker processes, checked and connected (pbd_grasp.cluster.connect)."""
+    """A LocalCluster of two worker processes, checked and connected (pbd_grasp.learning.cluster.connect)."""
     with cluster.connect("local:2") as connection:
         yield connection
 
@@ -230,7 +231,7 @@ def test_workers_that_would_store_other_rows_are_refused_before_any_job_runs(tmp
     """A worker with two threads (they would share one simulator), and a worker that imports another copy of
     the project (not this checkout: another code version): the sweep stops before its first job, naming why."""
     copy = tmp_path / "copy"
-    shutil.copytree(Path(cluster.__file__).parent, copy / "pbd_grasp", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(Path(cluster.__file__).parents[1], copy / "pbd_grasp", ignore=shutil.ignore_patterns("__pycache__"))
     for name, worker_args, env, message in (
             ("threads", ("--nthreads", "2"), {}, "more than one thread"),
             ("copy", ("--nthreads", "1"), {"PYTHONPATH": f"{copy}:{os.environ['PYTHONPATH']}"}, "run other code")):

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pbd_grasp.demo_outputs import topic_counts
+from pbd_grasp.infra.procfs import alive, children
+from pbd_grasp.infra.resources import share_path
 from pbd_grasp.nodes.cell_node import parse_published
-from pbd_grasp.procfs import alive, children
-from pbd_grasp.resources import share_path
+from pbd_grasp.viz.demo_outputs import topic_counts
 
 DEMO_TIMEOUT_S = 600
 
@@ -99,8 +99,8 @@ def test_the_bag_shows_the_grasp_as_markers_at_the_simulated_poses(demo_run):
     """/scene/markers holds the hand, the target and >= 3 contacts during the hold phase; its poses
     at the episode's start are those of the placed hand in a re-simulation, its last contacts those
     of the GraspResult."""
-    from pbd_grasp.execution import approach_object
     from pbd_grasp.graph.demo import load_demo_config
+    from pbd_grasp.learning.execution import approach_object
     from pbd_grasp.parameters.hand_sim import SCHEMA
     from pbd_grasp.ros.messages import plan_from_msg
     from pbd_grasp.sim import HandSimulator, SimParams

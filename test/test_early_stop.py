@@ -1,4 +1,4 @@
-"""The early-stop rules (pbd_grasp.early_stop) on hand-made episodes - scripted controller, sensor and
+"""The early-stop rules (pbd_grasp.learning.early_stop) on hand-made episodes - scripted controller, sensor and
 object values tick by tick - and on real MuJoCo episodes against the paper's fixed 5-s episode."""
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from pbd_grasp.control import ControllerParams
-from pbd_grasp.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, NAMED_RULES, EarlyStop
-from pbd_grasp.execution import run_episode
-from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.learning.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, NAMED_RULES, EarlyStop
+from pbd_grasp.learning.execution import run_episode
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim.simulator import HandSimulator
 from pbd_grasp.vocabulary import (
     CLOSING,
@@ -187,8 +187,9 @@ def test_the_stopping_study_sees_what_separate_early_stopped_runs_of_the_sweep_g
     """bench stopping judges one 5-s episode per approach with every rule side by side; its numbers
     stand for separate early-stopped runs only if watching changes nothing: each rule's evaluation
     and time are those of the sweep's own early-stopped job, the episode's end that of the 5-s job."""
-    from pbd_grasp import approaches, sweep
     from pbd_grasp.bench.stopping import EpisodeWatch, evaluation
+    from pbd_grasp.learning import sweep
+    from pbd_grasp.planning import approaches
 
     settings = load_node_params("experience")
     grid = approaches.configured_grid(settings, (3, 4, 2))

@@ -1,15 +1,15 @@
-"""In-process grasp episodes on the real MuJoCo hand under the hybrid controller (pbd_grasp.execution)."""
+"""In-process grasp episodes on the real MuJoCo hand under the hybrid controller (pbd_grasp.learning.execution)."""
 import math
 
 import numpy as np
 import pytest
 
 from pbd_grasp.control import ControllerParams
-from pbd_grasp.execution import EpisodeLog, run_episode
-from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.learning.execution import EpisodeLog, run_episode
 from pbd_grasp.parameters import load_node_params
-from pbd_grasp.plots import plot_episode
+from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim.simulator import HandSimulator
+from pbd_grasp.viz.plots import plot_episode
 from pbd_grasp.vocabulary import DISCARDED_REACH, FORCE_CLOSURE, Approach, ObjectPlacement, TablePose
 
 SIDE = Approach(math.pi / 2, 0.0, 0.0)  # from the side, fingers across the box's 6 cm depth

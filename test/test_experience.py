@@ -5,7 +5,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from pbd_grasp import experience as X
+from pbd_grasp.planning import experience as X
 from pbd_grasp.vocabulary import DISCARDED_TABLE, FAILED, FORCE_CLOSURE, Contacts, GraspOutcome
 
 

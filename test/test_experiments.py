@@ -8,9 +8,9 @@ import sqlite3
 
 import pytest
 
-from pbd_grasp import experience
 from pbd_grasp.cli import main
 from pbd_grasp.experiments import bottle_grid, common, counts, position, rotation
+from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import DISCARDED_REACH, FORCE_CLOSURE, PLACED
 
 

@@ -10,9 +10,9 @@ from dataclasses import replace
 from pbd_grasp_msgs.msg import GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp
 
-from pbd_grasp.lockstep import VIEWER_EVERY_TICKS, viewer_topic
-from pbd_grasp.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
+from pbd_grasp.lane.lockstep import VIEWER_EVERY_TICKS, viewer_topic
 from pbd_grasp.parameters.foxglove_bridge import SCHEMA
+from pbd_grasp.planning.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
 from pbd_grasp.ros.messages import plan_message
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.viz.foxglove_client import collect

@@ -15,7 +15,6 @@ from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import limits
 from pbd_grasp.glove.demonstration import generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import SENSOR_NAMES
@@ -23,6 +22,7 @@ from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.grasp_recognition.features import glove_vector, quaternion_xyzw
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
 from pbd_grasp.parameters import schema_of, section
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.qos import LATCHED, STREAM
 from pbd_grasp.vocabulary import TablePose, set_stamp, stamp_s
 

@@ -26,7 +26,7 @@ from fuzz_values import LONG_STRING, Mutator
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
 
-from pbd_grasp import limits
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.qos import EVENTS, LOCKSTEP, STATUS
 from pbd_grasp.sim import scene
 from pbd_grasp.vocabulary import BARRETT_GRASPS, HAND_DOF_NAMES, OBJECTS, OUTCOMES, STRATEGIES, TICK_S, VARIANTS
@@ -106,7 +106,7 @@ def place_expect(req) -> str:
 
 
 def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE), variant_read: bool = True) -> str:
-    """OK for a GraspPlan hand_sim can execute (pbd_grasp.limits), else BAD; header, ids, human_grasp,
+    """OK for a GraspPlan hand_sim can execute (pbd_grasp.robot.limits), else BAD; header, ids, human_grasp,
     approach_source and expected_quality are information only (and object_variant unless read)."""
     if plan.object_name not in OBJECTS or plan.object_name not in scene_names:
         return BAD

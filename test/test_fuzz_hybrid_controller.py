@@ -27,10 +27,10 @@ from pbd_grasp_msgs.msg import GraspPlan, GraspResult, TactileArray
 from sensor_msgs.msg import JointState
 from test_fuzz_hand_sim import plan_expect
 
-from pbd_grasp import limits
 from pbd_grasp.graph.client import GraphTimeout
 from pbd_grasp.graph.loop_peer import LockstepPeer
-from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.messages import plan_message
 from pbd_grasp.ros.qos import EVENTS, STATUS
 from pbd_grasp.vocabulary import (

@@ -197,12 +197,12 @@ def test_bad_scene_requests_are_refused_and_the_node_keeps_running(launch_node, 
 
 
 class LawController:
-    """A real hybrid controller in this process answering hand_sim's states (pbd_grasp.lockstep
+    """A real hybrid controller in this process answering hand_sim's states (pbd_grasp.lane.lockstep
     pairing + pbd_grasp.control law); `drop_tick` ignores the first arrival of that tick's state."""
 
     def __init__(self, node, drop_tick=None):
         from pbd_grasp.control import ControllerParams, HybridController, Setpoints
-        from pbd_grasp.lockstep import StatePairing
+        from pbd_grasp.lane.lockstep import StatePairing
         from pbd_grasp.parameters import schema_of
 
         self.law = HybridController(ControllerParams.from_dict(schema_of("hybrid_controller").load()))
@@ -235,7 +235,7 @@ class LawController:
         self.trajectory.setdefault(tick, list(msg.position))
 
     def _on_tactile(self, msg):
-        import pbd_grasp.lockstep as ls
+        import pbd_grasp.lane.lockstep as ls
 
         joints = self._q.get(msg.tick)
         if joints is None or self._lost(msg.tick):

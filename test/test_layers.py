@@ -1,15 +1,138 @@
-"""The layers of the package, as the tree shows them: plain modules never load rclpy, the CLI's help is
-light, and the benchmarks never import the CLI."""
+"""The layers of the package, as the tree shows them: every import runs from a folder to one of the same or
+a lower tier, no import circle, plain modules never load rclpy, the CLI's help is light."""
 import ast
 import json
 import subprocess
 import sys
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent.parent / "pbd_grasp"
+PACKAGE = Path(__file__).resolve().parents[1] / "pbd_grasp"
 # The packages that may use rclpy: the nodes, the rclpy layer they share, and the graph client.
 ROS_PACKAGES = ("pbd_grasp.nodes", "pbd_grasp.ros", "pbd_grasp.graph")
 HEAVY = ("rclpy", "mujoco", "cv2", "matplotlib", "dask", "distributed")
+# The tiers, lowest first (docs/DEVELOPING.md, "The layers"): a module may import from its own tier or a
+# lower one. "parameters" is the schema language (pbd_grasp.parameters itself), "parameters.*" the
+# nodes' schemas, which name the configurations of the algorithms they configure.
+TIERS = (
+    ("vocabulary",),
+    ("robot", "lane"),
+    ("infra",),
+    ("parameters",),
+    ("control", "sim", "glove", "vision", "grasp_recognition", "bag"),
+    ("parameters.*",),
+    ("planning",),
+    ("learning",),
+    ("viz",),
+    ("ros",),
+    ("nodes",),
+    ("graph",),
+    ("bench",),
+    ("experiments",),
+    ("cli",),
+)
+TIER_OF = {unit: rank for rank, units in enumerate(TIERS) for unit in units}
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def unit_of(module: str) -> str:
+    """The layer unit of a module: its folder under pbd_grasp (or the root module's name)."""
+    parts = module.split(".")[1:] or ["(package)"]
+    if parts[0] == "parameters" and len(parts) > 1:
+        return "parameters.*"
+    return parts[0]
+
+
+def imports() -> dict[str, set[str]]:
+    """Every module of the package -> the package's modules it imports (at the top or inside a function)."""
+    modules = {module_name(p): p for p in PACKAGE.rglob("*.py")}
+    graph = {}
+    for name, path in modules.items():
+        here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = ".".join(here[:len(here) - node.level + 1] + [node.module or ""]).rstrip(".") \
+                    if node.level else node.module or ""
+                names = [base] + [f"{base}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            found |= {n for n in names if n in modules and n != name and not name.startswith(n + ".")}
+        graph[name] = found
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
+    index, low, stack, on, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while not component or component[-1] != v:
+                component.append(stack.pop())
+                on.discard(component[-1])
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in list(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_every_folder_has_a_tier_and_says_what_it_holds():
+    units = {unit_of(m) for m in imports()} - {"(package)", "__main__"}
+    assert units - set(TIER_OF) == set(), "folders without a tier"
+    for folder in (p for p in PACKAGE.iterdir() if p.is_dir() and p.name != "__pycache__"):
+        doc = ast.get_docstring(ast.parse((folder / "__init__.py").read_text()))
+        assert doc and len(doc) > 60, f"{folder.name}/__init__.py does not say what it holds"
+    assert sorted(p.stem for p in PACKAGE.glob("*.py")) == ["__init__", "vocabulary"], \
+        "the package root keeps only what every layer shares"
+
+
+def upward(graph: dict[str, set[str]]) -> list[str]:
+    """The imports of `graph` that run from a tier to a higher one ('a -> b')."""
+    return sorted(f"{a} -> {b}" for a, targets in graph.items() for b in targets
+                  if TIER_OF.get(unit_of(b), -1) > TIER_OF.get(unit_of(a), len(TIERS)))
+
+
+def folder_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    folders = {}
+    for a, targets in graph.items():
+        folders.setdefault(unit_of(a), set()).update(unit_of(b) for b in targets if unit_of(b) != unit_of(a))
+    return folders
+
+
+def test_imports_run_down_the_tiers_and_never_in_a_circle():
+    graph = imports()
+    assert len(graph) > 140 and "pbd_grasp.learning.sweep" in graph["pbd_grasp.bench.sweep"]  # it sees imports
+    assert upward(graph) == [], "imports running from a lower layer up"
+    assert circles(graph) == [], "import circles between modules"
+    assert circles(folder_graph(graph)) == [], "import circles between folders"
+
+
+def test_the_checks_find_an_upward_import_and_a_circle():
+    bad = {"pbd_grasp.robot.limits": {"pbd_grasp.learning.sweep"}, "pbd_grasp.learning.sweep": {"pbd_grasp.vocabulary"},
+           "pbd_grasp.vocabulary": set()}
+    assert upward(bad) == ["pbd_grasp.robot.limits -> pbd_grasp.learning.sweep"]
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles(folder_graph({"pbd_grasp.sim.x": {"pbd_grasp.vision.y"},
+                                 "pbd_grasp.vision.y": {"pbd_grasp.sim.z"}})) == [["sim", "vision"]]
 
 
 def run_python(code: str) -> dict:
@@ -30,7 +153,7 @@ def plain_modules() -> list[str]:
 
 def test_no_plain_module_loads_rclpy():
     modules = plain_modules()
-    assert len(modules) > 60 and "pbd_grasp.sim.simulator" in modules and "pbd_grasp.lockstep" in modules
+    assert len(modules) > 60 and "pbd_grasp.sim.simulator" in modules and "pbd_grasp.lane.lockstep" in modules
     found = run_python(f"""
 import importlib, json, sys
 culprits = []
@@ -62,11 +185,3 @@ print(json.dumps(seen))
     assert len(loaded) > 20  # every verb, benchmark and experiment was asked for its help
     heavy = {argv: mods for argv, mods in loaded.items() if mods}
     assert not heavy, f"--help loads {heavy}"
-
-
-def test_the_benchmarks_never_import_the_command_line():
-    for path in (PACKAGE / "bench").glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = [node.module or ""] if isinstance(node, ast.ImportFrom) else \
-                [a.name for a in node.names] if isinstance(node, ast.Import) else []
-            assert not any(n.startswith("pbd_grasp.cli") for n in names), f"{path.name} imports the CLI"

@@ -1,9 +1,9 @@
-"""The lockstep protocol of the 1 kHz lane (pbd_grasp.lockstep) on a fake clock: re-sends come before
+"""The lockstep protocol of the 1 kHz lane (pbd_grasp.lane.lockstep) on a fake clock: re-sends come before
 timeouts, real time releases each tick at its due time, bogus stamps and commands are counted and
 recovered from, never a hang."""
 import pytest
 
-from pbd_grasp import lockstep as ls
+from pbd_grasp.lane import lockstep as ls
 from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.vocabulary import TICK_NS
 

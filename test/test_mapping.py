@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 import yaml
 
-from pbd_grasp import experience
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.grasp_recognition.classifier import GraspClassifier
-from pbd_grasp.mapping import GraspMapping, experience_lookup
-from pbd_grasp.resources import config_path
+from pbd_grasp.infra.resources import config_path
+from pbd_grasp.planning import experience
+from pbd_grasp.planning.mapping import GraspMapping, experience_lookup
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, GraspOutcome, TablePose
 
 POSE = TablePose(0.05, -0.02, 0.4)

@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from pbd_grasp.resources import share_path
+from pbd_grasp.infra.resources import share_path
 from pbd_grasp.sim import HandSimulator, SimParams
 from pbd_grasp.sim.scene import table_to_world
 from pbd_grasp.vocabulary import JOINT_NAMES, OBJECTS, PLACED, VARIANTS, Approach, ObjectPlacement, TablePose

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from pbd_grasp.procfs import children, program
+from pbd_grasp.infra.procfs import children, program
 
 GRASP = ("grasp", "--object", "rice_box", "--grasp", "wrap", "--approach", "1.5708", "0", "0",
          "--preshape", "0", "0", "0", "0", "--gains", "0", "0", "0", "0", "--json")

@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from pbd_grasp.bag import read_metadata
-from pbd_grasp.demo_outputs import topic_counts
-from pbd_grasp.procfs import alive, children
-from pbd_grasp.resources import share_path
+from pbd_grasp.infra.procfs import alive, children
+from pbd_grasp.infra.resources import share_path
+from pbd_grasp.viz.demo_outputs import topic_counts
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pbd_grasp.quality import contact_tangents, edge_wrenches, grasp_quality, wrench_space_quality
+from pbd_grasp.robot.quality import contact_tangents, edge_wrenches, grasp_quality, wrench_space_quality
 
 R = 0.04  # sphere radius [m]
 

@@ -1,4 +1,4 @@
-"""Real-time scheduling of the 1 kHz nodes (pbd_grasp.realtime, parameter rt_priority): SCHED_FIFO for
+"""Real-time scheduling of the 1 kHz nodes (pbd_grasp.lane.realtime, parameter rt_priority): SCHED_FIFO for
 every thread when permitted, and without the privilege a node that says once why and runs on."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import time
 import pytest
 
 from pbd_grasp.graph.processes import find_executable, ros_arguments
-from pbd_grasp.realtime import policy_of
+from pbd_grasp.lane.realtime import policy_of
 
 # No CAP_SYS_NICE (dropped from the bounding set, so not even root has it) and RLIMIT_RTPRIO 0: the
 # position of a user on a desktop.
@@ -21,7 +21,7 @@ REFUSED = "running without real-time scheduling: SCHED_FIFO 40 refused: Operatio
 
 PROBE = """
 import threading, time
-from pbd_grasp import realtime
+from pbd_grasp.lane import realtime
 worker = threading.Thread(target=time.sleep, args=(5,), daemon=True)
 worker.start()
 print(realtime.enable(40, lock=False))

@@ -13,7 +13,7 @@ from test_hand_sim_node import CLOSE, PARAMS, SERVICES, Controller, orange_plan,
 from visualization_msgs.msg import Marker, MarkerArray
 
 from pbd_grasp.bag.definitions import full_definition
-from pbd_grasp.execution import approach_object
+from pbd_grasp.learning.execution import approach_object
 from pbd_grasp.parameters.hand_sim import SCHEMA
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.qos import MARKERS

@@ -10,8 +10,9 @@ from dataclasses import replace
 
 import pytest
 
-from pbd_grasp import approaches, experience, sweep
+from pbd_grasp.learning import sweep
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning import approaches, experience
 from pbd_grasp.vocabulary import OUTCOMES, Approach, TablePose
 
 SETTINGS = load_node_params("experience")

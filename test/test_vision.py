@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
+from pbd_grasp.infra.resources import share_path
 from pbd_grasp.parameters import load_node_params, schema_of
-from pbd_grasp.resources import share_path
 from pbd_grasp.vision import Recognizer, RfchModel, which_moved
 from pbd_grasp.vision.camera import TableView
 from pbd_grasp.vision.cooccurrence import cell_integral, histogram, pair_offsets, window_intersection

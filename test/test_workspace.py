@@ -3,7 +3,7 @@ from pathlib import Path
 
 from catkin_pkg.package import parse_package
 
-from pbd_grasp.resources import share_dir
+from pbd_grasp.infra.resources import share_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 NODES = ("glove", "grasp_classifier", "object_recognizer", "grasp_mapper", "hybrid_controller",

@@ -1,4 +1,4 @@
-# Dask settings for the sweeps (pbd_grasp.cluster). env.sh exports DASK_CONFIG=<this folder>, so the client,
+# Dask settings for the sweeps (pbd_grasp.learning.cluster). env.sh exports DASK_CONFIG=<this folder>, so the client,
 # a LocalCluster (`--scheduler local:N`, which also applies this file itself) and every `dask scheduler` /
 # `dask worker` started inside env.sh read them on top of Dask's defaults.
 #

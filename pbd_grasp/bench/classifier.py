@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.infra import argtypes as _args
 
 
 def add_arguments(parser) -> None:

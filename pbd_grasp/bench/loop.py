@@ -1,12 +1,12 @@
 """Two-process 1 kHz loop: hybrid_controller (its own process) against a real MuJoCo hand stepped here.
 
-This process plays hand_sim's side of the lockstep protocol (pbd_grasp.lockstep; the peer is
+This process plays hand_sim's side of the lockstep protocol (pbd_grasp.lane.lockstep; the peer is
 pbd_grasp.graph.loop_peer.LockstepPeer): per tick it publishes /hand/joint_states + /hand/tactile +
 /clock (stamp = sim time), waits for the /hand/effort_command of that tick and steps the simulator with
 it. Lockstep mode steps as fast as the commands come back; real-time mode releases tick k at wall
 time k ms (catching up after a stall, never skipping). Each is run quiet and under a competing load
 (one CPU-bound process per core at normal priority, for the run only), with normal scheduling and,
-with --rt, under SCHED_FIFO (pbd_grasp.realtime) in both processes.
+with --rt, under SCHED_FIFO (pbd_grasp.lane.realtime) in both processes.
 
 Measured in the same run, for comparison: the limit of the loop (a raw ping-pong with the same QoS
 and lane against a process that answers at once: no simulator, no control law), and the machine's
@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp.lockstep import LATE_S, SPIN_S
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.lane.lockstep import LATE_S, SPIN_S
 from pbd_grasp.vocabulary import OBJECTS, PLACED, TICK_S, Approach, ObjectPlacement, TablePose
 
 GOALS = {"lockstep_over_pingpong_quiet": 0.8, "lockstep_over_pingpong_loaded": 0.6, "realtime_rate_hz": 1000.0,
@@ -256,7 +256,7 @@ def run(args) -> dict:
 
 def _configs(client, launcher, args, sim, priorities, loads, result: dict, latencies: dict) -> None:
     """Every scheduling x load configuration asked for, into result['runs'] and `latencies`."""
-    from pbd_grasp import realtime
+    from pbd_grasp.lane import realtime
 
     for priority in priorities:
         if priority:

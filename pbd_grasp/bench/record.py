@@ -18,8 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import procfs
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import procfs
 
 GOAL_MSG_PER_S = 20_000
 IMAGES_AT_RATE = 0.95  # share of --image-hz x --seconds images a step must have sent

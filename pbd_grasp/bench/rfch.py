@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra.resources import share_path
 from pbd_grasp.parameters import load_node_params, schema_of
-from pbd_grasp.resources import share_path
 from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose
 
 

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose
 

@@ -21,8 +21,8 @@ import threading
 import time
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import procfs
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import procfs
 
 SAMPLE_S = 0.5  # /proc sampling period [s]
 GOAL_RSS_GROWTH = 0.05  # largest allowed growth of a node's peak RSS, last third over first third
@@ -81,7 +81,7 @@ def _demo(folder: Path) -> tuple[bool, str]:
 
 def _grasp(folder: Path, cycle: int) -> tuple[bool, str]:
     from pbd_grasp.graph.grasp import execute
-    from pbd_grasp.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
+    from pbd_grasp.planning.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
     from pbd_grasp.ros.messages import plan_message
     from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose
 

@@ -2,7 +2,7 @@
 does, how early, and how the 5-s episode agrees with itself cut short (what any rule can reach).
 
 Each approach of a subsample of the dynamic sweep (every `--stride`th) runs one 5-s episode; the
-rule variants (pbd_grasp.early_stop.EarlyStop with tighter thresholds) judge it side by side at the
+rule variants (pbd_grasp.learning.early_stop.EarlyStop with tighter thresholds) judge it side by side at the
 ticks an early-stopped episode is judged, and the simulator evaluates the grasp where each decides
 and at fixed cut times: the same numbers as separate early-stopped runs (the rules do not act on the
 simulation), for one episode's cost. Per variant: outcome agreement with the 5-s episode over the
@@ -19,12 +19,13 @@ import time
 
 from tqdm import tqdm
 
-from pbd_grasp import approaches, sweep
-from pbd_grasp import argtypes as _args
 from pbd_grasp.bench.sweep import GOALS, compare
-from pbd_grasp.early_stop import NAMED_RULES, EarlyStop
-from pbd_grasp.execution import WATCH_EVERY_TICKS
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
+from pbd_grasp.learning.early_stop import NAMED_RULES, EarlyStop
+from pbd_grasp.learning.execution import WATCH_EVERY_TICKS
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning import approaches
 from pbd_grasp.vocabulary import BARRETT_GRASPS, DISCARDS, DYNAMIC, OBJECTS, PRECISION, TICK_S
 
 CUTS_S = (2.0, 3.0, 4.0, 4.5, 4.9)  # the 5-s episode evaluated at these times [s]

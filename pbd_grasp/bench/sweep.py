@@ -3,7 +3,7 @@ sweep, the 8,262 kinematic precision sweep; and whether early stop decides as th
 
 Goals: without early stop <= 0.15 s wall per 5-s dynamic grasp on one core (the paper needed 120 s),
 the 1,377-approach dynamic sweep <= 90 s and the 8,262-attempt kinematic precision sweep <= 60 s on this
-2-core machine; with early stop (pbd_grasp.early_stop) a median dynamic grasp <= 0.05 s and the
+2-core machine; with early stop (pbd_grasp.learning.early_stop) a median dynamic grasp <= 0.05 s and the
 dynamic sweep <= 25 s, deciding as the 5-s episode does: the same outcome in >= 99 % of the approaches
 that ran, and the quality within 2 % where both are force closure (the rice-box fingertip sweep and
 one wrap sweep; every disagreement is listed). Sweeps write fresh temporary databases (nothing is
@@ -18,9 +18,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from pbd_grasp import approaches, experience, sweep
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning import approaches, experience
 from pbd_grasp.vocabulary import (
     BARRETT_GRASPS,
     DISCARDS,
@@ -199,7 +200,7 @@ def dask_vs_process_pool(args, settings, progress: bool, folder: Path) -> dict:
     """The 5-s dynamic sweep of --dynamic-grasp on --workers local processes and on --scheduler, one after
     the other: attempts/s of each, their ratio (goal DASK_RATIO_GOAL), whether the rows are identical, and
     the per-task overhead of both executors (a task of the Dask sweep holds `batch` jobs)."""
-    from pbd_grasp import cluster
+    from pbd_grasp.learning import cluster
 
     jobs = _jobs(args, settings, args.dynamic_grasp, DYNAMIC)
     pool = _timed_sweep(jobs, args, progress, folder / "pool.sqlite", on_scheduler=False)

@@ -14,7 +14,7 @@ import pkgutil
 import signal
 import sys
 
-from pbd_grasp.cluster import ClusterError
+from pbd_grasp.learning.cluster import ClusterError
 
 
 class Stopped(BaseException):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import BARRETT_GRASPS, MODES, OBJECTS, VARIANTS
 
 
@@ -27,7 +27,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pbd_grasp import experience
+    from pbd_grasp.planning import experience
     from pbd_grasp.viz.grasp_bag import best_grasps, grasp_markers, write_grasp_bag
 
     db = args.db or experience.default_db_path()

@@ -6,9 +6,9 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.graph.processes import CELL_NODES, SIDES, expand_nodes
+from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
 
 # What may run on another host: any node but the recorder (the demo reads its bag), or a side.
@@ -71,7 +71,7 @@ def run(args) -> int:
     except (RuntimeError, ValueError, FileExistsError, TimeoutError) as exc:
         print(f"pbd-grasp demo: {exc}", file=sys.stderr)
         return 2
-    from pbd_grasp.demo_outputs import write_outputs
+    from pbd_grasp.viz.demo_outputs import write_outputs
 
     outputs = write_outputs(Path(report.bag), out, report.plan_id)
     summary = asdict(report) | {"success": report.success, "outputs": outputs}

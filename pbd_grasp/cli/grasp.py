@@ -16,9 +16,9 @@ import os
 import sys
 from dataclasses import replace
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import limits
 from pbd_grasp.graph.processes import SIDES
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
 
 
@@ -76,7 +76,7 @@ def check(args) -> None:
 def planned_grasp(args):
     """The PlannedGrasp of the command line: the Barrett grasp's scheme and default approach from the
     grasp mapping, overridden by the options given."""
-    from pbd_grasp.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
+    from pbd_grasp.planning.mapping import APPROACH_COMMAND_LINE, GraspMapping, PlannedGrasp
 
     mapping = GraspMapping.load()
     scheme = mapping.barrett_scheme(args.grasp)
@@ -111,8 +111,8 @@ def run(args) -> int:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 2
     if args.plot and out["episode_log"]:
-        from pbd_grasp.execution import EpisodeLog
-        from pbd_grasp.plots import plot_episode
+        from pbd_grasp.learning.execution import EpisodeLog
+        from pbd_grasp.viz.plots import plot_episode
 
         plot_episode(args.plot, EpisodeLog.load(out["episode_log"]),
                      f"{plan.barrett_grasp} on {plan.object_name}: {out['outcome']}")

@@ -9,10 +9,11 @@ from __future__ import annotations
 import json
 import sys
 
-from pbd_grasp import approaches, experience, sweep
-from pbd_grasp import argtypes as _args
-from pbd_grasp.early_stop import NAMED_RULES
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
+from pbd_grasp.learning.early_stop import NAMED_RULES
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning import approaches, experience
 from pbd_grasp.vocabulary import (
     BARRETT_GRASPS,
     DISCARDED_REACH,
@@ -48,7 +49,7 @@ def register(subparsers) -> None:
     p.add_argument("--mapping", type=_args.in_file, help="grasp-mapping YAML (default config/grasp_mapping.yaml)")
     p.add_argument("--early-stop", nargs="?", const="default", default="", choices=tuple(NAMED_RULES),
                    metavar="RULE",
-                   help="dynamic mode: end each episode once its outcome is decided (pbd_grasp.early_stop) "
+                   help="dynamic mode: end each episode once its outcome is decided (pbd_grasp.learning.early_stop) "
                         "instead of after the paper's 5 s; RULE 'default' (without RULE: the 5-s outcome in "
                         "~99 %% of the rice-box runs), 'fast' (no second look at a grasp at rest that is not "
                         "force closure: ~98 %%, ~15 %% less simulated time) or 'strict' (every grasp held with "

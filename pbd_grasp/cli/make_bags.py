@@ -4,8 +4,8 @@ from __future__ import annotations
 import shutil
 import sys
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp.lockstep import VIEWER_TOPICS
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {
@@ -33,7 +33,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from pbd_grasp.graph.demo import DemoOptions, run_demo
     from pbd_grasp.graph.processes import NodeDied
-    from pbd_grasp.resources import share_path
+    from pbd_grasp.infra.resources import share_path
 
     out = args.out or share_path("bags")
     out.mkdir(parents=True, exist_ok=True)

@@ -13,8 +13,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.graph.processes import CELL_NODES, SIDES
+from pbd_grasp.infra import argtypes as _args
 
 
 def register(subparsers) -> None:

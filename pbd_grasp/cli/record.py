@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import json
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.graph.processes import ros_arguments
+from pbd_grasp.infra import argtypes as _args
 
 
 def register(subparsers) -> None:

@@ -6,7 +6,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
 
 
 def register(subparsers) -> None:

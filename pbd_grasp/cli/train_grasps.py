@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import json
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.grasp_recognition import TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
+from pbd_grasp.infra import argtypes as _args
 
 
 def register(subparsers) -> None:

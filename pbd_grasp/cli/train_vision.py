@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import time
 
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra.resources import share_path
 from pbd_grasp.parameters import load_node_params, schema_of
-from pbd_grasp.resources import share_path
 
 
 def register(subparsers) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
+from pbd_grasp.infra import argtypes as _args
 
 
 def register(subparsers) -> None:
@@ -29,7 +29,7 @@ def frame(bag: Path, time_s: float | None) -> dict:
     (H, W, 3) uint8 before it (or None) and the target object's name."""
     import numpy as np
 
-    from pbd_grasp.demo_outputs import open_bag
+    from pbd_grasp.viz.demo_outputs import open_bag
     from pbd_grasp.viz.markers import ADD
     from pbd_grasp.vocabulary import stamp_ns
 
@@ -70,7 +70,7 @@ def run(args) -> int:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from pbd_grasp.demo_outputs import grasp_log
+    from pbd_grasp.viz.demo_outputs import grasp_log
     from pbd_grasp.viz.render import render_markers
 
     shot = frame(args.bag, args.time)

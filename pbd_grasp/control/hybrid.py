@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pbd_grasp import limits
 from pbd_grasp.control.params import ControllerParams
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED, WATCHDOG
 
 # The bounds of a plausible state (limits.hand_state), unpacked for the per-tick check.

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import experience
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.planning import experience
 
 NAME = "all"
 

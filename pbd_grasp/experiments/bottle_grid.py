@@ -16,9 +16,9 @@ import math
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import sweep
 from pbd_grasp.experiments import common
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
 from pbd_grasp.vocabulary import DISCARDED_REACH, DYNAMIC, FORCE_CLOSURE, MODES, TablePose
 
 NAME = "bottle-grid"
@@ -57,7 +57,7 @@ def grid_jobs(ctx: common.Context, mode: str, variant: str, spacing_mm: float, h
     """The grid's x and y values [mm], its cells (x, y) and one job per cell: the bottle truly at the
     nominal pose shifted by (x, y) in the palm frame, the hand planning for the nominal pose (error =
     -shift), placed once for it (hand 'fixed') or re-approaching (hand 'reapproach')."""
-    from pbd_grasp.mapping import GraspMapping
+    from pbd_grasp.planning.mapping import GraspMapping
 
     approach = GraspMapping.load(ctx.mapping).defaults[("bottle", "wrap")]
     nominal = TablePose(*(float(v) for v in ctx.settings["object_pose"]))

@@ -12,7 +12,7 @@ own top approaches.
 from __future__ import annotations
 
 from pbd_grasp.experiments import common, counts, fig9
-from pbd_grasp.sim_settings import SimParams
+from pbd_grasp.robot.sim_settings import SimParams
 from pbd_grasp.vocabulary import DYNAMIC, FAILED, FORCE_CLOSURE, SIMULATION_ERROR
 
 NAME = "breakaway"

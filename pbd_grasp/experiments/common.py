@@ -9,10 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp import approaches, experience, sweep
-from pbd_grasp import argtypes as _args
-from pbd_grasp.mapping import GraspScheme
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.planning import approaches, experience
+from pbd_grasp.planning.mapping import GraspScheme
 from pbd_grasp.vocabulary import FORCE_CLOSURE, Approach, TablePose
 
 

@@ -24,9 +24,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import limits
 from pbd_grasp.experiments import common
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import (
     DISCARDED_REACH,
     DISCARDED_TABLE,
@@ -85,8 +85,8 @@ def arm_distances(jobs) -> np.ndarray:
     """(n_jobs,) distance [m] from the reach model's shoulder to the wrist at each job's start pose."""
     from dataclasses import replace as with_fields
 
+    from pbd_grasp.robot.sim_settings import params_of
     from pbd_grasp.sim.simulator import HandSimulator
-    from pbd_grasp.sim_settings import params_of
     from pbd_grasp.vocabulary import ObjectPlacement
 
     job = jobs[0]

@@ -19,10 +19,11 @@ import math
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import experience, sim_settings
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import direction_seed, error_jobs, rates_of
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.planning import experience
+from pbd_grasp.robot import sim_settings
 from pbd_grasp.vocabulary import DYNAMIC, KINEMATIC
 
 NAME = "fig9"

@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import experience
 from pbd_grasp.experiments import common
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import DYNAMIC, PLACED, Approach, ObjectPlacement, TablePose
 
 NAME = "grasp-figures"
@@ -36,7 +36,7 @@ def add_arguments(p) -> None:
 
 def plan_of(best: dict, object_name: str, grasp: str, scheme):
     """The PlannedGrasp that re-runs a learned approach as the sweep ran it (its retraction)."""
-    from pbd_grasp.mapping import PlannedGrasp
+    from pbd_grasp.planning.mapping import PlannedGrasp
 
     approach = Approach(best["theta"], best["phi"], best["psi"], best["standoff"])
     return PlannedGrasp(scheme, object_name, approach, TablePose(0.0, 0.0, 0.0)).with_retraction(best["retraction"])
@@ -44,10 +44,10 @@ def plan_of(best: dict, object_name: str, grasp: str, scheme):
 
 def rerun(sim, plan, mode: str):
     """Re-run `plan` on the (reset) simulator in `mode`; the outcome (the final grasp stays in `sim`)."""
-    from pbd_grasp.execution import approach_object, run_episode
+    from pbd_grasp.learning.execution import approach_object, run_episode
 
     if mode == DYNAMIC:
-        from pbd_grasp.sweep import process_controller
+        from pbd_grasp.learning.sweep import process_controller
 
         return run_episode(sim, plan, controller=process_controller())[0]
     placed = approach_object(sim, plan)
@@ -72,7 +72,7 @@ def angles(best: dict) -> str:
 
 def fig6(ctx: common.Context, top: list[dict]):
     """The Fig.-6 montage: approach position (top row) and final grasp (bottom row) of each approach."""
-    from pbd_grasp.execution import approach_object
+    from pbd_grasp.learning.execution import approach_object
 
     sim = simulator(OBJECT, VARIANT)
     scheme = ctx.scheme(GRASP)
@@ -102,10 +102,10 @@ def fig7(ctx: common.Context, best: dict, domain_id: int | None, path: Path) -> 
     """Execute `best` through the node processes and plot its episode log to `path`; the summary."""
     import os
 
-    from pbd_grasp.execution import EpisodeLog
     from pbd_grasp.graph.grasp import execute
-    from pbd_grasp.plots import plot_episode
+    from pbd_grasp.learning.execution import EpisodeLog
     from pbd_grasp.ros.messages import plan_message
+    from pbd_grasp.viz.plots import plot_episode
 
     plan = plan_message(plan_of(best, OBJECT, GRASP, ctx.scheme(GRASP)), f"fig7_{os.getpid()}", VARIANT)
     out = execute(plan, domain_id=domain_id)

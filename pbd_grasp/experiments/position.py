@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
-from pbd_grasp import experience, sweep
 from pbd_grasp.experiments import common
+from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.learning import sweep
+from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import BARRETT_GRASPS, DYNAMIC, FORCE_CLOSURE, KINEMATIC, MODES, OBJECTS
 
 NAME = "position"

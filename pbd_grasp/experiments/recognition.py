@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.experiments import common
+from pbd_grasp.infra import argtypes as _args
 
 NAME = "recognition"
 PAPER_GRASP = 0.96

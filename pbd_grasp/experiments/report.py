@@ -13,7 +13,7 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from pbd_grasp import experience
+from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import DISCARDED_REACH, DISCARDED_TABLE, FAILED, FORCE_CLOSURE, SIMULATION_ERROR
 
 # The step names of pbd_grasp.experiments.all.steps.
@@ -332,7 +332,7 @@ def claims(results: dict, db) -> list[str]:
                    "detailed training).")
     b = results.get(BREAKAWAY)
     if b:
-        from pbd_grasp.sim_settings import SimParams
+        from pbd_grasp.robot.sim_settings import SimParams
 
         on, off = list(b["models"].values())[:2]
 

@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case
+from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, SYMMETRIC_OBJECTS, TablePose
 
 NAME = "rotation"

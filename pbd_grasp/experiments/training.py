@@ -7,9 +7,9 @@ primitive of the (hollow) mug "causes problems for some of the precision grasps"
 """
 from __future__ import annotations
 
-from pbd_grasp import argtypes as _args
 from pbd_grasp.experiments import common
 from pbd_grasp.experiments.position import parse_case, success_by_distance
+from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import FORCE_CLOSURE, KINEMATIC, MODES, VARIANTS
 
 NAME = "training"

@@ -5,7 +5,7 @@ for the reliable data to be acknowledged and prints one JSON object: {"sent": {t
 published}, "bytes": {topic: serialized bytes published}, "publish_wall_s": ...}.
 Each image is fresh random bytes: the recorder's zstd cannot shrink it (a constant image shrank
 ~1,000x and measured no image traffic at all), so the bag takes the whole 27.6 MB/s, the worst case.
-Messages go out as serialized bytes (pbd_grasp.cdr templates, as the 1 kHz lane sends them; the image's
+Messages go out as serialized bytes (pbd_grasp.infra.cdr templates, as the 1 kHz lane sends them; the image's
 data swapped in behind its serialized header): converting rclpy messages made this process, not
 the recorder, the limit (fewer images and small messages sent than asked from 20 topics on).
 
@@ -23,7 +23,7 @@ from rclpy.duration import Duration
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, JointState
 
-from pbd_grasp import cdr
+from pbd_grasp.infra import cdr
 from pbd_grasp.ros.qos import CAMERA, LOCKSTEP
 from pbd_grasp.vocabulary import JOINT_NAMES, NS_PER_S
 

@@ -25,8 +25,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from pbd_grasp import limits
 from pbd_grasp.graph.processes import ProcessWatch, private_domain, shared_domain
+from pbd_grasp.robot import limits
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]

@@ -23,9 +23,9 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
-from pbd_grasp.lockstep import VIEWER_TOPICS
+from pbd_grasp.infra.resources import config_path
+from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
-from pbd_grasp.resources import config_path
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns

@@ -11,8 +11,8 @@ import time
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan
 
 from pbd_grasp.graph.client import GraphClient, GraphTimeout
-from pbd_grasp.lockstep import SPIN_S
-from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.lane.lockstep import SPIN_S
+from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import plan_message
 from pbd_grasp.ros.qos import EVENTS, LATCHED

@@ -17,8 +17,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pbd_grasp import procfs
-from pbd_grasp.resources import config_path, share_dir
+from pbd_grasp.infra import procfs
+from pbd_grasp.infra.resources import config_path, share_dir
 
 
 class NodeDied(RuntimeError):

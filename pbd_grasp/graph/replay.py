@@ -16,12 +16,12 @@ from pathlib import Path
 
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
 
-from pbd_grasp import limits
 from pbd_grasp.bag import open_checked
-from pbd_grasp.demo_outputs import open_bag
 from pbd_grasp.graph.client import GraphClient
 from pbd_grasp.graph.processes import Launcher, ProcessWatch
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.qos import EVENTS, LATCHED
+from pbd_grasp.viz.demo_outputs import open_bag
 
 REPLAYED_TOPICS = ("/glove/joint_states", "/glove/tracker/wrist", "/camera/image_raw", "/camera/camera_info",
                    "/demo/phase")

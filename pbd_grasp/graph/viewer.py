@@ -12,8 +12,8 @@ import subprocess
 import sys
 import time
 
-from pbd_grasp import procfs
 from pbd_grasp.graph.processes import Launcher, NodeProcess
+from pbd_grasp.infra import procfs
 
 
 def free_port() -> int:

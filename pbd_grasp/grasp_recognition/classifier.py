@@ -13,7 +13,7 @@ import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.grasp_recognition.features import FEATURE_NAMES
-from pbd_grasp.resources import share_path
+from pbd_grasp.infra.resources import share_path
 
 
 def default_model_path() -> Path:

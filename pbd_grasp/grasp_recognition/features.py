@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pbd_grasp import limits
 from pbd_grasp.glove.hand_model import HAND_SENSORS, N_SENSORS, SENSOR_NAMES
+from pbd_grasp.robot import limits
 
 FEATURE_NAMES = tuple(
     [f"delta_{n}" for n in SENSOR_NAMES] + [f"shape_{SENSOR_NAMES[i]}" for i in HAND_SENSORS]

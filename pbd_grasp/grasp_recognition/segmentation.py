@@ -19,7 +19,7 @@ import numpy as np
 
 from pbd_grasp.glove.hand_model import HAND_SENSORS, N_SENSORS
 from pbd_grasp.grasp_recognition.features import hold_features
-from pbd_grasp.streams import StampGuard
+from pbd_grasp.infra.streams import StampGuard
 
 
 class SegmentationError(ValueError):
@@ -89,7 +89,7 @@ class GraspSegmenter:
     """Feed samples in stream order with `push`; it returns a Segment when a demonstration ends.
 
     max_stamp_jump_s: a sample stamped before the previous one or more than this after it is dropped
-    (pbd_grasp.streams.StampGuard: it does not become the reference).
+    (pbd_grasp.infra.streams.StampGuard: it does not become the reference).
     """
 
     def __init__(self, config: SegmenterConfig | None = None, max_stamp_jump_s: float = 10.0):

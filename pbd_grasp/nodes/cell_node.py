@@ -18,7 +18,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from pbd_grasp import realtime
+from pbd_grasp.lane import realtime
 
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
@@ -82,7 +82,7 @@ class CellNode(Node):
 
 
 def enable_realtime(node: Node, priority: int, lock: bool) -> None:
-    """Real-time scheduling for a 1 kHz node (pbd_grasp.realtime), once its middleware threads exist;
+    """Real-time scheduling for a 1 kHz node (pbd_grasp.lane.realtime), once its middleware threads exist;
     says once what it got, or why it runs without."""
     if priority == 0:
         return

@@ -14,7 +14,7 @@ max_rate_hz messages per topic forwarded. With a max rate the bridge does not wa
 1/max_rate_hz it takes the newest message of each topic from depth-1 readers (DDS drops the older ones
 without Python seeing them: taking every message of the four 1 kHz streams cost the bridge ~36 % of a
 core, which the 1 kHz lane lost on a 2-core machine). The 1 kHz lane topics themselves are read
-from their viewer mirrors (pbd_grasp.lockstep.viewer_topic: every 33rd tick, published only while
+from their viewer mirrors (pbd_grasp.lane.lockstep.viewer_topic: every 33rd tick, published only while
 the bridge subscribes) and served under their own names; from the topic itself only where nothing
 publishes its mirror (a player replaying a bag). Parameters: config/foxglove_bridge.yaml.
 """
@@ -26,7 +26,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from pbd_grasp.bag.definitions import DefinitionNotFound
-from pbd_grasp.lockstep import MIRRORED_TOPICS, VIEWER_PREFIX, viewer_topic
+from pbd_grasp.lane.lockstep import MIRRORED_TOPICS, VIEWER_PREFIX, viewer_topic
 from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters.foxglove_bridge import SCHEMA
 from pbd_grasp.ros.discovery import message_class

@@ -5,7 +5,7 @@ segments the stream (pbd_grasp.grasp_recognition.segmentation) and, once per dem
 /grasp/human (HumanGrasp: type, Cutkosky number, confidence, per-class scores, grasp phase times),
 transient-local so late joiners get the latest. Bad samples (NaN, angles beyond limits.MAX_ANGLE_RAD,
 wrong names or count, a non-unit wrist quaternion, malformed stamps or stamps out of order or far off,
-on either stream: pbd_grasp.streams) are dropped, counted and logged at most once a second per kind;
+on either stream: pbd_grasp.infra.streams) are dropped, counted and logged at most once a second per kind;
 the node keeps running. Never subscribes to /glove/ground_truth.
 """
 from __future__ import annotations
@@ -18,16 +18,16 @@ from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import limits
 from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.grasp_recognition.features import glove_vector, quaternion_xyzw
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
+from pbd_grasp.infra.streams import StampGuard
 from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.parameters import section
 from pbd_grasp.parameters.grasp_classifier import SCHEMA
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import LATCHED, STREAM, reader
-from pbd_grasp.streams import StampGuard
 from pbd_grasp.vocabulary import set_stamp, stamp_s
 
 _NO_POSE = np.full(4, np.nan)

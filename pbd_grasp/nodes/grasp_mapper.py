@@ -3,7 +3,7 @@
 Subscribes /demo/event (DemonstrationEvent: object, poses and the recognized HumanGrasp) and publishes
 /grasp/plan (GraspPlan, transient-local); the service /grasp_mapper/plan_grasp (PlanGrasp) returns the
 same plan on request without publishing it. The table is config/grasp_mapping.yaml
-(pbd_grasp.mapping); the approach comes from the grasp-experience database when it has a learned
+(pbd_grasp.planning.mapping); the approach comes from the grasp-experience database when it has a learned
 grasp, else from the table's default. Bad requests and events are refused with the reason, logged.
 """
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
 from pbd_grasp_msgs.srv import PlanGrasp
 
-from pbd_grasp.mapping import GraspMapping, experience_lookup
 from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters.grasp_mapper import SCHEMA
+from pbd_grasp.planning.mapping import GraspMapping, experience_lookup
 from pbd_grasp.ros.messages import plan_message, table_pose
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED

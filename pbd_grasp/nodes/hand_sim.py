@@ -3,7 +3,7 @@
 One episode per /hand_sim/execute_grasp: the scene is reset (last ResetScene/MoveObject state, target =
 plan.object_name), the hand is placed on the plan's approach for the believed pose plan.object_pose
 (precision: retracted), the plan goes out on /hand/episode (latched), then the lockstep protocol of
-pbd_grasp.lockstep runs at 1 kHz of simulated time (`realtime:=true` paces it to the wall clock) until
+pbd_grasp.lane.lockstep runs at 1 kHz of simulated time (`realtime:=true` paces it to the wall clock) until
 plan.duration; the result (outcome, quality, contacts) goes out on /grasp/result. The 1 kHz path runs on
 a FastLane (pbd_grasp.ros.lockstep_io); services, the camera timer and the rest on the executor.
 Camera images (/camera/image_raw, /camera/camera_info) are rendered at camera_rate_hz while idle.
@@ -31,12 +31,13 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
-from pbd_grasp import limits, lockstep
-from pbd_grasp.cdr import LaneCommand
-from pbd_grasp.execution import approach_object
-from pbd_grasp.lockstep import Pacer, PacerSettings
+from pbd_grasp.infra.cdr import LaneCommand
+from pbd_grasp.lane import lockstep
+from pbd_grasp.lane.lockstep import Pacer, PacerSettings
+from pbd_grasp.learning.execution import approach_object
 from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
 from pbd_grasp.parameters.hand_sim import SCHEMA
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import approach, plan_from_msg, table_pose
 from pbd_grasp.ros.parameters import declare
@@ -290,7 +291,7 @@ class HandSimNode(CellNode):
         self.markers_if_due()  # after the state went out (or while it is held): overlaps the controller
 
     def poll(self) -> None:
-        """The time-driven part of the loop, run after every wake-up (pbd_grasp.lockstep.Pacer.poll)."""
+        """The time-driven part of the loop, run after every wake-up (pbd_grasp.lane.lockstep.Pacer.poll)."""
         action = self.pacer.poll()
         if action == lockstep.NOTHING:
             return

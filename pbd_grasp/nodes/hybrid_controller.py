@@ -1,7 +1,7 @@
 """Node `hybrid_controller`: the hybrid force/position law (pbd_grasp.control) at 1 kHz in lockstep.
 
 Subscribes /hand/joint_states + /hand/tactile (one pair per simulated 1 ms tick, paired by stamp with
-pbd_grasp.lockstep.StatePairing), answers each pair with /hand/effort_command for that tick; resets to
+pbd_grasp.lane.lockstep.StatePairing), answers each pair with /hand/effort_command for that tick; resets to
 each plan on /hand/episode; publishes /controller/status and /diagnostics at status_rate_hz; a
 wall-clock watchdog sends the safe command when states stop arriving during an episode. Nothing is
 logged per tick; per tick the node converts the two messages, steps the law and fills one reused
@@ -18,12 +18,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import cdr, limits, lockstep
 from pbd_grasp.control import ControllerParams, HybridController
-from pbd_grasp.execution import EpisodeLog, controller_setup
-from pbd_grasp.lockstep import SLOW_PERIOD_S, StatePairing
+from pbd_grasp.infra import cdr
+from pbd_grasp.lane import lockstep
+from pbd_grasp.lane.lockstep import SLOW_PERIOD_S, StatePairing
+from pbd_grasp.learning.execution import EpisodeLog, controller_setup
 from pbd_grasp.nodes.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.parameters.hybrid_controller import SCHEMA
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.lockstep_io import FastLane, ViewerMirror, decode
 from pbd_grasp.ros.messages import plan_from_msg
 from pbd_grasp.ros.parameters import declare
@@ -141,7 +143,7 @@ class HybridControllerNode(CellNode):
 
     # ------------------------------------------------------------------ 1 kHz path
     def _fields(self, data: bytes, layout, msg_type, topic: str, on_message):
-        """hand_sim's layout (pbd_grasp.cdr) read directly: its fields; any other layout is decoded by
+        """hand_sim's layout (pbd_grasp.infra.cdr) read directly: its fields; any other layout is decoded by
         rclpy and given to on_message (None returned), bytes that are no msg_type rejected."""
         fields = layout.unpack(data)
         if fields is None:

@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from pbd_grasp.resources import config_path
+from pbd_grasp.infra.resources import config_path
 
 BOOL, INTEGER, DOUBLE, STRING = "bool", "integer", "double", "string"
 DOUBLE_ARRAY, INTEGER_ARRAY, STRING_ARRAY = "double_array", "integer_array", "string_array"

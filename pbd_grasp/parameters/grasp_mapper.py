@@ -8,7 +8,7 @@ SCHEMA = Schema("grasp_mapper", [
     Parameter("mapping_file", "", "the grasp mapping; '' = the package's config/grasp_mapping.yaml"),
     Parameter("use_experience", True, "approach from the grasp-experience database when it has one",
               dynamic=True),
-    Parameter("experience_db_path", "", "SQLite file; '' = pbd_grasp.experience.default_db_path()"),
+    Parameter("experience_db_path", "", "SQLite file; '' = pbd_grasp.planning.experience.default_db_path()"),
     Parameter("robust_retrieval", False, "rank learned grasps by quality x robustness instead of quality",
               dynamic=True),
     Parameter("object_variant", "detailed", "object models the hand simulator uses", choices=VARIANTS,

@@ -1,8 +1,8 @@
 """Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml)."""
-from pbd_grasp import limits
-from pbd_grasp.lockstep import SPIN_S, PacerSettings
+from pbd_grasp.lane.lockstep import SPIN_S, PacerSettings
 from pbd_grasp.parameters import Parameter, Schema
 from pbd_grasp.parameters.lane import REALTIME
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 NEXT_EPISODE = " (takes effect at the next episode)"

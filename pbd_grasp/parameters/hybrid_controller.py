@@ -3,11 +3,11 @@
 The law's parameters are those of pbd_grasp.control.ControllerParams (same names and defaults); the
 check across them builds one, so a singular T is refused like a negative gain.
 """
-from pbd_grasp import limits
 from pbd_grasp.control.params import WATCHDOG_ACTIONS, ControllerParams
-from pbd_grasp.lockstep import SPIN_S
+from pbd_grasp.lane.lockstep import SPIN_S
 from pbd_grasp.parameters import Parameter, Schema
 from pbd_grasp.parameters.lane import REALTIME
+from pbd_grasp.robot import limits
 
 _D = ControllerParams()
 NEXT_EPISODE = " (takes effect at the next episode)"

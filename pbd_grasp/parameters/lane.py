@@ -1,7 +1,7 @@
 """Parameters both 1 kHz nodes (hand_sim, hybrid_controller) declare: real-time scheduling of their
-threads (pbd_grasp.realtime)."""
-from pbd_grasp import realtime
-from pbd_grasp.lockstep import RT_PRIORITY
+threads (pbd_grasp.lane.realtime)."""
+from pbd_grasp.lane import realtime
+from pbd_grasp.lane.lockstep import RT_PRIORITY
 from pbd_grasp.parameters import Parameter
 
 REALTIME = (

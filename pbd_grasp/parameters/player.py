@@ -1,6 +1,6 @@
 """Parameters of node `player` (pbd_grasp.nodes.player; config/player.yaml), like `ros2 bag play`."""
-from pbd_grasp import limits
 from pbd_grasp.parameters import Parameter, Schema
+from pbd_grasp.robot import limits
 
 SCHEMA = Schema("player", [
     Parameter("bag", "", "bag folder or .mcap file to play (required)"),

@@ -1,5 +1,5 @@
 """Parameters of node `recorder` (pbd_grasp.nodes.recorder; config/recorder.yaml), like `ros2 bag record`."""
-from pbd_grasp.lockstep import VIEWER_TOPICS
+from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import Parameter, Schema
 
 COMPRESSIONS = ("zstd", "none")

@@ -1,5 +1,5 @@
 """The rclpy side of the 1 kHz lane shared by hand_sim, hybrid_controller and the bench/test peer
-(the protocol itself is pbd_grasp.lockstep).
+(the protocol itself is pbd_grasp.lane.lockstep).
 
 rclpy's `SingleThreadedExecutor.spin_once` rebuilds, in Python, a wait set of every entity of the
 node (subscriptions, timers, the parameter services, ...) and creates a timeout timer per call; it
@@ -15,11 +15,11 @@ wait ~2 %). So the lane busy-polls (take, sched_yield, take, ...) for up to `spi
 blocks: a reply that comes back within spin_s is taken without a wake-up. Measured with `pbd-grasp
 bench loop`: lockstep ~1,600 -> ~2,600 steps/s at spin_s = 0.5 ms. Polling longer on two cores
 starves Fast DDS's receive threads (1 ms or more in both processes: fewer steps, not more). Under
-normal scheduling beside CPU-bound processes polling loses (see pbd_grasp.lockstep.SpinGovernor):
+normal scheduling beside CPU-bound processes polling loses (see pbd_grasp.lane.lockstep.SpinGovernor):
 the lane then blocks at once until polling is no longer preempted.
 
 `StatePublisher` publishes the per-tick /hand/joint_states and /hand/tactile (and /clock every
-`clock_every` ticks) as serialized bytes of pbd_grasp.cdr templates (stamp = tick x 1 ms of
+`clock_every` ticks) as serialized bytes of pbd_grasp.infra.cdr templates (stamp = tick x 1 ms of
 simulated time; rclpy's message conversion cost 3-4x more) and re-sends the last tick's state pair
 unchanged. The lane's readers take bytes too: `decode` is their rclpy fallback for bytes of another
 layout.
@@ -37,8 +37,8 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from pbd_grasp import cdr
-from pbd_grasp.lockstep import PREEMPT_GAP_S, SLOW_PERIOD_S, SPIN_S, VIEWER_EVERY_TICKS, SpinGovernor, viewer_topic
+from pbd_grasp.infra import cdr
+from pbd_grasp.lane.lockstep import PREEMPT_GAP_S, SLOW_PERIOD_S, SPIN_S, VIEWER_EVERY_TICKS, SpinGovernor, viewer_topic
 from pbd_grasp.ros import rcl
 from pbd_grasp.ros.qos import LOCKSTEP, VIEWER
 from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, TICK_NS
@@ -165,7 +165,7 @@ class FastLane:
 
 class ViewerMirror:
     """Every `every`-th tick's bytes of a lane topic again on its viewer mirror
-    (pbd_grasp.lockstep.viewer_topic), only while something subscribes to the mirror.
+    (pbd_grasp.lane.lockstep.viewer_topic), only while something subscribes to the mirror.
 
     Args:
         node: the publishing node.
@@ -241,7 +241,7 @@ def decode(data: bytes, msg_type):
 
 def command_subscription(node, callback: Callable):
     """Subscribe `node` to /hand/effort_command as bytes: the controller's own layout is read by
-    pbd_grasp.cdr (a cdr.LaneCommand), any other by rclpy (a HandCommand: the same field names);
+    pbd_grasp.infra.cdr (a cdr.LaneCommand), any other by rclpy (a HandCommand: the same field names);
     callback(command) gets None for bytes that are no HandCommand."""
     codec = cdr.CommandCodec(HAND_DOF_NAMES)
 

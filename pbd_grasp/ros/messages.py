@@ -2,14 +2,14 @@
 
 `plan_message` builds the GraspPlan of a PlannedGrasp (the mapper and `pbd-grasp grasp` both use it);
 `plan_from_msg` reads one back (hand_sim and the controller), refusing what the cell cannot execute
-with a ValueError that names the field (pbd_grasp.limits).
+with a ValueError that names the field (pbd_grasp.robot.limits).
 """
 from __future__ import annotations
 
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan
 from pbd_grasp_msgs.msg import TablePose as TablePoseMsg
 
-from pbd_grasp.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.vocabulary import POWER, Approach, TablePose
 
 DEFAULT_DURATION_S = 5.0  # a GraspPlan with duration 0 runs the paper's 5-s episode [s]

@@ -38,7 +38,7 @@ STATUS = reliable(100, transient_local=True)  # controller status and diagnostic
 # hand_sim re-sends the scene every second while idle (a viewer that joins sees it).
 MARKERS = best_effort(100)
 
-# The viewers' mirrors of the 1 kHz lane (pbd_grasp.lockstep.viewer_topic): the newest one only, and
+# The viewers' mirrors of the 1 kHz lane (pbd_grasp.lane.lockstep.viewer_topic): the newest one only, and
 # the lane's writers never wait for a viewer.
 VIEWER = best_effort(1)
 

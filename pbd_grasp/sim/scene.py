@@ -17,9 +17,9 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from pbd_grasp import limits
-from pbd_grasp.resources import share_path
-from pbd_grasp.sim_settings import NO_SCALE
+from pbd_grasp.infra.resources import share_path
+from pbd_grasp.robot import limits
+from pbd_grasp.robot.sim_settings import NO_SCALE
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 TABLE_TOP_Z = 0.75  # [m] world height of the table top

@@ -7,7 +7,7 @@ Two ways to grasp:
   fixed and each finger closes until its links touch something.
 
 A grasp counts as FORCE_CLOSURE when the contacts between the hand and the target object alone
-(table contacts are not counted) are force closure by `pbd_grasp.quality.grasp_quality`: then the hand
+(table contacts are not counted) are force closure by `pbd_grasp.robot.quality.grasp_quality`: then the hand
 could resist any wrench on the object, so it holds it; the object is not lifted.
 """
 from __future__ import annotations
@@ -17,11 +17,11 @@ import time
 import mujoco
 import numpy as np
 
-from pbd_grasp import limits
-from pbd_grasp.quality import grasp_quality
+from pbd_grasp.robot import limits
+from pbd_grasp.robot.quality import grasp_quality
+from pbd_grasp.robot.sim_settings import SimParams
 from pbd_grasp.sim import scene
 from pbd_grasp.sim.placement import TableProbe, approach_frame, mat_to_quat, rot_z
-from pbd_grasp.sim_settings import SimParams
 from pbd_grasp.vocabulary import (
     DISCARDED_REACH,
     DISCARDED_TABLE,
@@ -349,7 +349,7 @@ class HandSimulator:
         return self.data.mocap_pos[0].copy(), self.data.mocap_quat[0].copy()
 
     def _check_preshape(self, preshape_rad) -> np.ndarray:
-        """(4,) preshape; ValueError naming the angle outside its joint's range (pbd_grasp.limits)."""
+        """(4,) preshape; ValueError naming the angle outside its joint's range (pbd_grasp.robot.limits)."""
         pre = np.asarray(preshape_rad, dtype=float).reshape(-1)
         if pre.shape != (4,):
             raise ValueError(f"preshape must be 4 angles (spread, f1, f2, f3) [rad], got {pre}")

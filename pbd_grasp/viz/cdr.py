@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from pbd_grasp.cdr import ENCAPSULATION, Writer
+from pbd_grasp.infra.cdr import ENCAPSULATION, Writer
 from pbd_grasp.viz.markers import FRAME, MarkerSpec
 
 _STAMP = struct.Struct("<iI")

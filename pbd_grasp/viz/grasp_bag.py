@@ -12,10 +12,10 @@ from __future__ import annotations
 import sqlite3
 from pathlib import Path
 
-from pbd_grasp import experience
 from pbd_grasp.bag import BagWriter, TopicInfo, qos_profile
-from pbd_grasp.execution import run_episode
-from pbd_grasp.mapping import GraspMapping, PlannedGrasp
+from pbd_grasp.learning.execution import run_episode
+from pbd_grasp.planning import experience
+from pbd_grasp.planning.mapping import GraspMapping, PlannedGrasp
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.viz.cdr import encode_marker_array
 from pbd_grasp.viz.markers import TEXT, MarkerSpec, MarkerStream, SceneMarkers, plan_markers

@@ -1,6 +1,6 @@
 """The simulator's settings (SimParams) as plain data, and their overrides as sweeps store them.
 
-Light (the standard library and pbd_grasp.limits; no MuJoCo): the sweeps' job keys, the
+Light (the standard library and pbd_grasp.robot.limits; no MuJoCo): the sweeps' job keys, the
 grasp-experience database and the experiments use it without loading the simulator
 (pbd_grasp.sim.simulator takes SimParams from here; `pbd_grasp.sim.SimParams` is the same class).
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
-from pbd_grasp import limits
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import DYNAMIC
 
 NO_SCALE = (1.0, 1.0, 1.0)

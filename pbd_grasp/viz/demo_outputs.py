@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pbd_grasp.plots import plot_grasp_log
+from pbd_grasp.viz.plots import plot_grasp_log
 from pbd_grasp.vocabulary import ACTUATED_JOINTS, stamp_ns
 
 

@@ -50,6 +50,6 @@ def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tact
 
 
 def plot_episode(path: str | Path, log, title: str = "") -> Path:
-    """plot_grasp_log of a pbd_grasp.execution.EpisodeLog."""
+    """plot_grasp_log of a pbd_grasp.learning.execution.EpisodeLog."""
     return plot_grasp_log(path, log.time_s, log.q_rad, log.tactile_n, log.grasp_force_n,
                           log.force_setpoint_n, log.contact_time_s, title)

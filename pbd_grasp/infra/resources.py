@@ -18,7 +18,7 @@ def share_dir() -> Path:
     override = os.environ.get("PBD_GRASP_SHARE")
     if override:
         return Path(override)
-    checkout = Path(__file__).resolve().parent.parent
+    checkout = Path(__file__).resolve().parents[2]
     if (checkout / "config").is_dir() and (checkout / "package.xml").is_file():
         return checkout
     try:

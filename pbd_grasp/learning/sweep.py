@@ -6,7 +6,7 @@ error; `run_job` executes it in the calling process (MuJoCo simulator, plus the 
 dynamic mode) and returns its database rows: one for power grasps and dynamic runs, one per retraction
 for kinematic precision grasps. `run_sweep` skips jobs already in the database (resume), submits the
 rest to an executor (default: worker processes, spawn start method; a Dask cluster with `scheduler=`,
-pbd_grasp.cluster; any object with a `concurrent.futures.Executor`-compatible `submit` works) and
+pbd_grasp.learning.cluster; any object with a `concurrent.futures.Executor`-compatible `submit` works) and
 commits each job's rows in one transaction as it finishes (workers only return rows), so an
 interrupted sweep keeps every finished job and a re-run completes it. Results depend only on the jobs
 (each job fixes its own seed), not on the executor, the worker count or the order of completion.
@@ -27,9 +27,10 @@ from typing import Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
-from pbd_grasp import experience, sim_settings
-from pbd_grasp.early_stop import NAMED_RULES
-from pbd_grasp.mapping import GraspMapping, GraspScheme, PlannedGrasp
+from pbd_grasp.learning.early_stop import NAMED_RULES
+from pbd_grasp.planning import experience
+from pbd_grasp.planning.mapping import GraspMapping, GraspScheme, PlannedGrasp
+from pbd_grasp.robot import sim_settings
 from pbd_grasp.vocabulary import (
     DYNAMIC,
     KINEMATIC,
@@ -71,11 +72,11 @@ class GraspJob:
     pose on the table; error: believed pose minus true pose (x [m], y [m], phi [rad]), the pose error
     the hand plans with; purpose: 'learn' or an experiment name; source_id: the learned row an
     experiment re-runs; seed: the job's own random seed; sim: overrides of the simulator's
-    default settings, (name, value) pairs of SimParams fields (pbd_grasp.sim_settings); settings
+    default settings, (name, value) pairs of SimParams fields (pbd_grasp.robot.sim_settings); settings
     (derived): the job's settings where they differ from sim_settings.REFERENCE, what it runs with,
     its key holds and its rows store (sim_params); fixed_hand: the hand is placed for the believed
     pose and does not re-approach the object where it stands (HandSimulator.place_hand; paper Fig.
-    10); early_stop: the name of the early-stop rule (pbd_grasp.early_stop.NAMED_RULES) that may
+    10); early_stop: the name of the early-stop rule (pbd_grasp.learning.early_stop.NAMED_RULES) that may
     end a dynamic episode, '' = the whole episode. settings and fixed_hand enter the key only when
     not empty / set, and early_stop '' / 'default' as False / True, so jobs of the reference model
     keep the keys of databases made before these existed.
@@ -145,7 +146,7 @@ def _simulator(object_name: str, variant: str, settings: tuple = ()):
 @lru_cache(maxsize=1)
 def process_controller():
     """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
-    episode by pbd_grasp.execution)."""
+    episode by pbd_grasp.learning.execution)."""
     from pbd_grasp.control import ControllerParams, HybridController
     from pbd_grasp.parameters import load_node_params
 
@@ -153,9 +154,9 @@ def process_controller():
 
 
 def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcome:
-    """One dynamic episode (pbd_grasp.execution): place, retract, control for duration_s, evaluate;
+    """One dynamic episode (pbd_grasp.learning.execution): place, retract, control for duration_s, evaluate;
     watch: run_episode's."""
-    from pbd_grasp.execution import run_episode
+    from pbd_grasp.learning.execution import run_episode
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
     rules = NAMED_RULES[job.early_stop] if job.early_stop else None
@@ -165,7 +166,7 @@ def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcom
 
 def watched_episodes(job: GraspJob, watch) -> list[GraspOutcome]:
     """A dynamic job's episodes in this process (one per attempt), each watched by `watch`
-    (pbd_grasp.execution.run_episode's: a study of stopping rules sees the episodes the sweep runs)."""
+    (pbd_grasp.learning.execution.run_episode's: a study of stopping rules sees the episodes the sweep runs)."""
     if job.mode != DYNAMIC:
         raise ValueError(f"only dynamic episodes can be watched, the job is {job.mode}")
     return [outcome for _, outcome in _attempts(job, watch)]
@@ -283,7 +284,7 @@ def run_sweep(jobs: Sequence[GraspJob], db_path: str | Path, workers: int = 2,
 
     Where the jobs run: `executor`, any object with a `concurrent.futures.Executor`-style `submit`
     (not shut down here; `workers` says how many tasks it runs at once); else a Dask cluster when
-    `scheduler` names one ('tcp://HOST:PORT' or 'local:N', pbd_grasp.cluster); else
+    `scheduler` names one ('tcp://HOST:PORT' or 'local:N', pbd_grasp.learning.cluster); else
     `make_executor(workers)`, shut down at the end. A task runs `batch` jobs (`run_jobs`; default 1,
     on Dask `cluster.batch_size`) and returns their rows; this process alone writes the database, one
     transaction per job. At most `max_in_flight` tasks (default 4 per worker) are submitted ahead, so
@@ -300,10 +301,10 @@ def run_sweep(jobs: Sequence[GraspJob], db_path: str | Path, workers: int = 2,
         done = experience.done_job_keys(conn)
         todo = [j for j in unique if j.key not in done]
         if scheduler and executor is None:
-            from pbd_grasp import cluster
+            from pbd_grasp.learning import cluster
 
             dask = stack.enter_context(cluster.connect(scheduler))
-            submit, slots, where = dask.submit, dask.slots, dask.describe
+            submit, slots, where = functools.partial(dask.submit, run_jobs), dask.slots, dask.describe
             batch = batch or cluster.batch_size(len(todo), slots())
         else:
             pool, label = executor, type(executor).__name__
@@ -364,7 +365,7 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
     """Attempts per approach [m]: kinematic precision grasps try every k * d, k = 1..n_retractions
     (the paper's six retractions, x6 attempts); dynamic precision grasps run one episode retracted by
     dynamic_steps * d; power grasps do not retract."""
-    from pbd_grasp.approaches import retraction_distances
+    from pbd_grasp.planning.approaches import retraction_distances
 
     if scheme.strategy != PRECISION or scheme.retractions == 0:
         return ()

@@ -5,7 +5,7 @@ starts.
 `count(0, 100)`, `number(0.0, 10.0, open_low=True)` give argparse `type=` callables; `out_dir`,
 `out_file`, `in_file`, `in_dir` check paths; `sqlite_db` checks a grasp-experience database path;
 `scheduler` a Dask scheduler address.
-Light: only the standard library and pbd_grasp.limits (the help of every verb stays fast).
+Light: only the standard library and pbd_grasp.robot.limits (the help of every verb stays fast).
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from pbd_grasp import limits
+from pbd_grasp.robot import limits
 
 UINT32_MAX = 2**32 - 1
 # ROS_DOMAIN_ID: 0..232 is what Fast DDS maps to UDP ports on Linux.

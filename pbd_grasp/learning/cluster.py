@@ -1,11 +1,11 @@
-"""Sweeps on a Dask cluster: `connect(scheduler)`, used by `pbd_grasp.sweep.run_sweep(..., scheduler=...)`.
+"""Sweeps on a Dask cluster: `connect(scheduler)`, used by `pbd_grasp.learning.sweep.run_sweep(..., scheduler=...)`.
 
 'local:N' starts a LocalCluster of N single-threaded worker processes on this machine; 'tcp://HOST:PORT'
 connects to a running `dask scheduler` whose workers were started with `dask worker tcp://HOST:PORT
 --nthreads 1` inside the project's env.sh on hosts with the same checkout (README: "More than one
 machine"). The client stays the only writer of the experience database: a task is a few GraspJobs (their
-parameters, well under 1 kB each), runs `pbd_grasp.sweep.run_jobs` on a worker, which builds its MuJoCo
-model once per process (`pbd_grasp.sweep._simulator`), and returns the rows.
+parameters, well under 1 kB each), runs the sweep's `run_jobs` on a worker, which builds its MuJoCo
+model once per process (`pbd_grasp.learning.sweep._simulator`), and returns the rows.
 
 Checked on connecting, before any job runs: a worker within WORKERS_TIMEOUT_S, every worker
 single-threaded (the cached simulator belongs to its process and is not thread-safe), every worker able to
@@ -23,11 +23,11 @@ import logging
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from functools import lru_cache
 
-from pbd_grasp.argtypes import LOCAL_SCHEDULER
+from pbd_grasp.infra.argtypes import LOCAL_SCHEDULER
 
 DASK_CONFIG_FILE = "dask/pbd_grasp.yaml"  # under config/; env.sh exports DASK_CONFIG=config/dask
 CONNECT_TIMEOUT_S = 30.0  # reaching a tcp:// scheduler [s]
@@ -52,7 +52,7 @@ class SchedulerLost(ClusterError):
 
 
 def dask_setup(worker=None) -> None:
-    """Worker preload (`LocalCluster(preload=['pbd_grasp.cluster'])`): ignore SIGINT, which Ctrl-C sends to
+    """Worker preload (`LocalCluster(preload=['pbd_grasp.learning.cluster'])`): ignore SIGINT, which Ctrl-C sends to
     the whole foreground process group; the client handles it (it cancels and keeps what finished), and the
     LocalCluster's worker processes would otherwise die of it (their nanny does not restart them)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -64,7 +64,7 @@ def fingerprint() -> dict[str, str]:
     import platform
     from importlib.metadata import version
 
-    from pbd_grasp.experience import code_version
+    from pbd_grasp.planning.experience import code_version
 
     return {"pbd_grasp": code_version(), "python": platform.python_version(),
             "mujoco": version("mujoco"), "numpy": version("numpy")}
@@ -75,7 +75,7 @@ def project_config() -> dict[str, object]:
     for `dask.config.set` ({'distributed.worker.profile.enabled': False, ...})."""
     import yaml
 
-    from pbd_grasp.resources import config_path
+    from pbd_grasp.infra.resources import config_path
 
     with open(config_path(DASK_CONFIG_FILE), encoding="utf-8") as stream:
         tree = yaml.safe_load(stream)
@@ -193,13 +193,12 @@ class DaskExecutor(cf.Executor):
                     self._settle(task, exc=lost)
 
 
-def run_checked(expected: dict[str, str], jobs) -> list[list[dict]]:
-    """A sweep's task on a Dask worker: `pbd_grasp.sweep.run_jobs(jobs)`, after checking that this worker
-    runs the client's code (`expected`, its `fingerprint`) in one thread; ClusterError otherwise. So a worker
-    that joins the cluster after the sweep started cannot store other rows either."""
+def run_checked(expected: dict[str, str], run_jobs: Callable[[tuple], list[list[dict]]], jobs) -> list[list[dict]]:
+    """A sweep's task on a Dask worker: `run_jobs(jobs)` (the sweep's `run_jobs`, passed by reference), after
+    checking that this worker runs the client's code (`expected`, its `fingerprint`) in one thread;
+    ClusterError otherwise. So a worker that joins the cluster after the sweep started cannot store other
+    rows either."""
     from distributed import get_worker
-
-    from pbd_grasp.sweep import run_jobs
 
     worker = get_worker()
     if worker.state.nthreads != 1:
@@ -233,9 +232,10 @@ class Connection:
     def slots(self) -> int:
         return max(1, sum(self.threads().values()))
 
-    def submit(self, jobs) -> cf.Future:
-        """Run `jobs` (a tuple of GraspJobs) as one task: its future gives each job's rows (`run_checked`)."""
-        return self.executor.submit(run_checked, self.expected, tuple(jobs))
+    def submit(self, run_jobs: Callable[[tuple], list[list[dict]]], jobs) -> cf.Future:
+        """Run `run_jobs(jobs)` (jobs: a tuple of GraspJobs) as one task: its future gives each job's rows
+        (`run_checked`)."""
+        return self.executor.submit(run_checked, self.expected, run_jobs, tuple(jobs))
 
     def describe(self) -> str:
         threads = self.threads()

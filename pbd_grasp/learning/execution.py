@@ -17,8 +17,8 @@ from typing import Callable
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
-from pbd_grasp.early_stop import EarlyStop
-from pbd_grasp.mapping import PlannedGrasp
+from pbd_grasp.learning.early_stop import EarlyStop
+from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
 
 WATCH_EVERY_TICKS = 10  # run_episode's watch is called every this many ticks (10 ms)
@@ -122,7 +122,7 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
         controller: reused across episodes if given (reset here); else one is built from params
             (default: ControllerParams()).
         record: keep an EpisodeLog of every tick.
-        early_stop: end the episode as soon as these rules decide it (pbd_grasp.early_stop); None =
+        early_stop: end the episode as soon as these rules decide it (pbd_grasp.learning.early_stop); None =
             the plan's whole duration (the paper's protocol).
         fixed_hand: place the hand for the plan's believed pose without re-approaching the object
             where it really stands (`approach_object`; paper Fig. 10).

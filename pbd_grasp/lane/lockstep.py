@@ -25,7 +25,7 @@ from pbd_grasp.vocabulary import TICK_NS, TICK_S
 
 # Busy-poll window of the 1 kHz nodes before they block (pbd_grasp.ros.lockstep_io) [s].
 SPIN_S = 0.0005
-# SCHED_FIFO priority of the 1 kHz nodes (pbd_grasp.realtime; 0 = normal scheduling).
+# SCHED_FIFO priority of the 1 kHz nodes (pbd_grasp.lane.realtime; 0 = normal scheduling).
 RT_PRIORITY = 0
 # The executor of a 1 kHz node is polled at least this often while lockstep messages flow [s].
 SLOW_PERIOD_S = 0.01

@@ -115,7 +115,7 @@ def connect(db_path: str | os.PathLike) -> sqlite3.Connection:
 
 def sim_params_text(overrides) -> str:
     """The sim_params column of a job's settings (GraspJob.settings: (name, value) pairs of SimParams
-    fields where they differ from pbd_grasp.sim_settings.REFERENCE): sorted JSON, '' for none."""
+    fields where they differ from pbd_grasp.robot.sim_settings.REFERENCE): sorted JSON, '' for none."""
     pairs = dict(overrides)
     return json.dumps({k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(pairs.items())}) \
         if pairs else ""
@@ -226,7 +226,7 @@ def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: s
 
 def default_sim_params(mode: str) -> str:
     """The sim_params of a job in `mode` with the simulator's default settings."""
-    from pbd_grasp import sim_settings
+    from pbd_grasp.robot import sim_settings
 
     return sim_params_text(sim_settings.overrides((), mode))
 

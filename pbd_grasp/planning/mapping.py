@@ -7,7 +7,7 @@ one parser of its data file.
 `GraspScheme` says how the hand executes a grasp (preshape, strategy, retractions, force set-point,
 gains, duration); a `PlannedGrasp` is one scheme applied to one object from one approach: what
 hand_sim, the controller and the offline sweeps execute (the plain form of pbd_grasp_msgs/GraspPlan).
-The approach comes from the grasp-experience database (`pbd_grasp.experience.best_approach`, paper
+The approach comes from the grasp-experience database (`pbd_grasp.planning.experience.best_approach`, paper
 section 4.2) when it holds a learned grasp, otherwise from the table's default.
 Units: angles [rad], lengths [m], forces [N], durations [s].
 """
@@ -20,9 +20,9 @@ from typing import Callable
 
 import yaml
 
-from pbd_grasp import limits
 from pbd_grasp.glove.hand_model import GRASP_TYPES
-from pbd_grasp.resources import config_path
+from pbd_grasp.infra.resources import config_path
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import BARRETT_GRASPS, OBJECTS, PRECISION, STRATEGIES, TICK_S, Approach, TablePose, require
 
 APPROACH_DEFAULT = "default"
@@ -52,7 +52,7 @@ class GraspScheme:
     grasp force [N], 0 = the controller's default; gains: (4,) diagonal of D, all 0 = the controller's
     configured gains; duration_s: controlled time [s] of simulated time.
 
-    Raises ValueError naming the field when a value is out of its bounds (pbd_grasp.limits).
+    Raises ValueError naming the field when a value is out of its bounds (pbd_grasp.robot.limits).
     """
 
     barrett_grasp: str
@@ -243,7 +243,7 @@ def experience_lookup(db_path: str | Path | None = None, robust: bool = False,
 
     Returns None for a pair without a learned force-closure grasp (or no database file yet).
     """
-    from pbd_grasp import experience
+    from pbd_grasp.planning import experience
 
     path = Path(db_path) if db_path else experience.default_db_path()
 
