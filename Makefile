@@ -1,4 +1,4 @@
-# The commands of the README: `make demo`, `make test` and `make results`. Each bootstraps first (a fast no-op when done).
+# The commands of the README: `make demo`, `make test` and `make results` (`make test-fast`: the unit tier). Each bootstraps first (a fast no-op when done).
 SHELL := /bin/bash
 ENV := . ./env.sh
 PYTEST_ARGS ?=
@@ -6,7 +6,7 @@ PYTEST_ARGS ?=
 RESULTS_DB ?= out/results.sqlite
 RESULTS_ARGS ?=
 
-.PHONY: setup demo test bags results clean
+.PHONY: setup demo test test-fast bags results clean
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -16,6 +16,10 @@ demo: setup
 
 test: setup
 	@$(ENV) && bash scripts/run_tests.sh $(PYTEST_ARGS)
+
+# The fast tier for a developer's answer: lint and the plain modules' tests (test/unit), ~1 min.
+test-fast: setup
+	@$(ENV) && bash scripts/run_tests.sh -m unit $(PYTEST_ARGS)
 
 bags: setup
 	@$(ENV) && pbd-grasp make-bags

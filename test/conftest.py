@@ -1,4 +1,4 @@
-"""Shared pytest fixtures.
+"""Shared pytest fixtures, and the tiers: a test's folder (unit, graph, e2e, fuzz) is its marker.
 
 Every test session gets its own random ROS_DOMAIN_ID, localhost-only discovery and a ROS_LOG_DIR
 under the session's temp dir, so runs never cross-talk. `launch_node` starts real node executables
@@ -27,6 +27,18 @@ from pbd_grasp.graph.processes import Launcher, ProcessWatch
 
 # PBD_GRASP_TEST_DOMAIN_ID pins the domain (sessions that run side by side each take their own).
 _DOMAIN_ID = int(os.environ.get("PBD_GRASP_TEST_DOMAIN_ID") or random.Random().randint(30, 200))
+
+
+TIERS = ("unit", "graph", "e2e", "fuzz")  # the folders of test/, each its pytest marker (pytest.ini)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test with its tier, the folder it stands in; a test outside the tiers is an error."""
+    for item in items:
+        tier = Path(item.fspath).parent.name
+        if tier not in TIERS:
+            raise pytest.UsageError(f"{item.nodeid}: tests live in one of test/{{{','.join(TIERS)}}}/")
+        item.add_marker(getattr(pytest.mark, tier))
 
 
 @pytest.fixture(scope="session", autouse=True)

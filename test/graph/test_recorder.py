@@ -1,4 +1,4 @@
-"""The `recorder` node in a real graph: a separate process (test/bag_traffic.py) publishes 1 kHz
+"""The `recorder` node in a real graph: a separate process (test/support/bag_traffic.py) publishes 1 kHz
 joint states, camera images, a latched custom-type plan and a best-effort stream; the bag is read
 back with rosbags and compared with what was sent."""
 from __future__ import annotations
@@ -17,9 +17,7 @@ from rosbags.highlevel import AnyReader
 from pbd_grasp.bag import BagReader, MetadataError, open_checked, recover
 from pbd_grasp.nodes.cell_node import parse_published
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-TRAFFIC = str(Path(__file__).with_name("bag_traffic.py"))
+TRAFFIC = str(Path(__file__).parents[1] / "support" / "bag_traffic.py")
 
 
 def run_traffic(duration_s: float, *topics: str) -> dict[str, int]:
@@ -128,7 +126,7 @@ def test_a_recorder_started_before_a_grasp_records_the_whole_episode(tmp_path, l
 
 
 def start_traffic(duration_s: float, *topics: str) -> tuple[subprocess.Popen, float]:
-    """test/bag_traffic.py started; returns it and the wall time [s since epoch] it began publishing."""
+    """test/support/bag_traffic.py started; returns it and the wall time [s since epoch] it began publishing."""
     traffic = subprocess.Popen([sys.executable, TRAFFIC, "--duration-s", str(duration_s), "--topics", *topics],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = traffic.stdout.readline()

@@ -18,7 +18,7 @@ from pbd_grasp.infra.procfs import alive, children
 from pbd_grasp.infra.resources import share_path
 from pbd_grasp.viz.demo_outputs import topic_counts
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 class Command:

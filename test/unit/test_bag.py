@@ -5,12 +5,11 @@ from __future__ import annotations
 import contextlib
 import gc
 import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from bag_samples import N_JOINT, T0, chunk_offsets, payload_store, write_sample  # noqa: E402
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -29,9 +28,6 @@ from pbd_grasp.bag import (
     recover,
 )
 from pbd_grasp.bag.definitions import DefinitionNotFound, full_definition, type_hash
-
-sys.path.insert(0, str(Path(__file__).parent))
-from bag_samples import N_JOINT, T0, chunk_offsets, payload_store, write_sample  # noqa: E402
 
 
 def test_round_trip_read_by_rosbags_with_split_and_custom_types(tmp_path):

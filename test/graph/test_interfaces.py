@@ -8,7 +8,7 @@ import pytest
 from interface_values import equal, filled, interface_types
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-HERE = Path(__file__).parent
+SUPPORT = Path(__file__).parents[1] / "support"
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MESSAGES, SERVICES = interface_types()
 
@@ -24,7 +24,7 @@ def test_package_defines_the_cells_interfaces():
 @pytest.fixture
 def echo_process(graph, tmp_path):
     log = open(tmp_path / "echo.log", "wb")
-    process = subprocess.Popen([sys.executable, str(HERE / "interface_echo.py")], stdout=log,
+    process = subprocess.Popen([sys.executable, str(SUPPORT / "interface_echo.py")], stdout=log,
                                stderr=subprocess.STDOUT, env=dict(os.environ))
     try:
         graph.wait_for_services([f"/roundtrip/{s.__name__}" for s in SERVICES], timeout_s=30)

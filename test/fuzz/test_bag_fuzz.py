@@ -1,4 +1,4 @@
-"""Bag fuzzer: seeded mutants of the ten sample bags (test/bag_mutants.py) through `play`, `recover`
+"""Bag fuzzer: seeded mutants of the ten sample bags (test/support/bag_mutants.py) through `play`, `recover`
 and `replay`. For each: no traceback, no hang (every run bounded), no orphan process; a refusal names
 the file (and for a damaged .mcap file the byte offset); a bag that is accepted or recovered reads
 back completely with the independent readers (rosbags, mcap). Every mutant goes through the play
@@ -15,21 +15,18 @@ import random
 import re
 import signal
 import subprocess
-import sys
 import time
 from collections import Counter
 from pathlib import Path
 
 import pytest
+from bag_mutants import KINDS, MCAP_DAMAGE, METADATA_DAMAGE, make  # noqa: E402
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 import pbd_grasp.cli
 from pbd_grasp.bag import BagError, MetadataError, open_checked
 from pbd_grasp.infra.resources import share_path
-
-sys.path.insert(0, str(Path(__file__).parent))
-from bag_mutants import KINDS, MCAP_DAMAGE, METADATA_DAMAGE, make  # noqa: E402
 
 SEED = 12
 N_MUTANTS = 4 * len(KINDS) + 8  # every kind four times and more: 104

@@ -1,4 +1,4 @@
-"""Seeded mutants of the sample bags (bags/<grasp>/) for the bag fuzzer (test/test_bag_fuzz.py).
+"""Seeded mutants of the sample bags (bags/<grasp>/) for the bag fuzzer (test/fuzz/test_bag_fuzz.py).
 
 A mutant is a damaged copy of one sample bag folder: its .mcap file truncated, bit-flipped or with
 a chunk zeroed, its metadata.yaml broken, missing or lying (negative or 31-year durations, wrong

@@ -102,7 +102,7 @@ BAD = [
 @pytest.mark.parametrize("argv, message", BAD, ids=[a for a, _ in BAD])
 def test_a_bad_argument_is_a_one_line_error_before_anything_starts(argv, message, capsys, tmp_path, read_only,
                                                                   monkeypatch):
-    monkeypatch.chdir(Path(__file__).resolve().parent.parent)
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
     if "{ro}" in argv and read_only is None:
         pytest.skip("no read-only folder here (not root: cannot mount; root: ignores permissions)")
     (tmp_path / "file").write_text("x")

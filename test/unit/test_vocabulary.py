@@ -7,7 +7,7 @@ from pbd_grasp_msgs.msg import GraspResult
 
 from pbd_grasp import vocabulary as v
 
-PACKAGE = Path(__file__).resolve().parent.parent / "pbd_grasp"
+PACKAGE = Path(__file__).resolve().parents[2] / "pbd_grasp"
 NAMES = set(v.OUTCOMES) | set(v.CONTROLLER_PHASES) | {v.PLACED} | set(v.JOINT_NAMES[1:]) | set(v.PAD_NAMES)
 
 

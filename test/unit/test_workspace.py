@@ -5,7 +5,7 @@ from catkin_pkg.package import parse_package
 
 from pbd_grasp.infra.resources import share_dir
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 NODES = ("glove", "grasp_classifier", "object_recognizer", "grasp_mapper", "hybrid_controller",
          "hand_sim", "recorder", "player")
 

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "pbd_grasp"
+PACKAGE = Path(__file__).resolve().parents[2] / "pbd_grasp"
 # The packages that may use rclpy: the nodes, the rclpy layer they share, and the graph client.
 ROS_PACKAGES = ("pbd_grasp.nodes", "pbd_grasp.ros", "pbd_grasp.graph")
 HEAVY = ("rclpy", "mujoco", "cv2", "matplotlib", "dask", "distributed")

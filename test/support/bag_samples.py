@@ -13,7 +13,7 @@ from pbd_grasp.bag import BagWriter, TopicInfo, qos_profile
 T0 = 1_700_000_000_000_000_000  # [ns]
 N_JOINT = 3000
 LATCHED = qos_profile(durability="transient_local")
-MSG_DEFS = Path(__file__).resolve().parent.parent / "msg_defs" / "msg"
+MSG_DEFS = Path(__file__).resolve().parents[2] / "msg_defs" / "msg"
 
 
 def payload_store():

@@ -6,19 +6,15 @@ from __future__ import annotations
 import signal
 import statistics
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
+from bag_samples import T0, chunk_offsets, write_sample  # noqa: E402
 from pbd_grasp_msgs.msg import GraspPlan
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
-
-sys.path.insert(0, str(Path(__file__).parent))
-from bag_samples import T0, chunk_offsets, write_sample  # noqa: E402
 
 PERIOD_NS = 5_000_000  # joint states at 200 Hz
 N = 200  # 1 s

@@ -1,5 +1,5 @@
-"""Message fuzzer, hand_sim: its four services and /hand/effort_command (test/fuzz_values.py makes
-the inputs, test/fuzz_harness.py counts them). After the bursts the node is alive and a valid
+"""Message fuzzer, hand_sim: its four services and /hand/effort_command (test/support/fuzz_values.py makes
+the inputs, test/support/fuzz_harness.py counts them). After the bursts the node is alive and a valid
 ExecuteGrasp still runs an episode to its GraspResult under a trivial controller (this test)."""
 from __future__ import annotations
 
