@@ -11,6 +11,8 @@ from pathlib import Path
 
 import yaml
 
+from pbd_grasp.infra import safefile
+
 METADATA_FILE = "metadata.yaml"
 VERSION = 9
 # rosbag2 spells "no limit" for deadline / lifespan / lease duration as this (INT64_MAX ns).
@@ -148,14 +150,9 @@ def write_metadata(bag_dir: Path, meta: BagMetadata) -> None:
         "custom_data": None,
         "ros_distro": meta.ros_distro,
     }
-    target = Path(bag_dir) / METADATA_FILE
-    tmp = target.with_suffix(".yaml.tmp")
-    try:
-        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
-        tmp.replace(target)
-    except OSError:
-        tmp.unlink(missing_ok=True)
-        raise
+    # a fresh temp file renamed over metadata.yaml: never written through a link planted in the folder
+    safefile.write(Path(bag_dir) / METADATA_FILE, yaml.safe_dump({"rosbag2_bagfile_information": info},
+                                                                 sort_keys=False), root=bag_dir)
 
 
 def read_metadata(bag_dir: Path) -> BagMetadata:

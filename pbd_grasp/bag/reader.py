@@ -13,6 +13,8 @@ from typing import Iterator
 import yaml
 from mcap.records import Channel, Message, Schema
 
+from pbd_grasp.infra import safefile
+
 from .mcapfile import BagError, check_regular, iter_records
 from .metadata import (
     METADATA_FILE,
@@ -95,6 +97,16 @@ def mcap_files(bag_dir: Path) -> list[Path]:
     return sorted(Path(bag_dir).glob("*.mcap"), key=key)
 
 
+def _inside(bag_dir: Path, name: str) -> Path:
+    """The file ``name`` of metadata.yaml, refused unless it is inside ``bag_dir`` (no ``..``, absolute
+    path or link out of it: a bag read never opens another file of the user)."""
+    try:
+        return safefile.inside(bag_dir, name)
+    except safefile.UnsafePathError as err:
+        raise MetadataError(f"{bag_dir}/{METADATA_FILE} lists {name!r}: {err.reason}; a bag is read only "
+                            "from inside its folder") from None
+
+
 class BagReader:
     """A bag opened for reading.
 
@@ -121,7 +133,7 @@ class BagReader:
             raise MetadataError(f"{self.path}: .mcap files but no {METADATA_FILE} (recording killed?); "
                                 f"rebuild it with `pbd-grasp recover {self.path}`")
         self.metadata = read_metadata(self.path)
-        self.files = [self.path / f.path for f in self.metadata.files]
+        self.files = [_inside(self.path, f.path) for f in self.metadata.files]
         missing = [str(f) for f in self.files if not f.exists()]
         if missing:
             raise MetadataError(f"{self.path}: metadata.yaml lists files that do not exist: {missing}")

@@ -16,6 +16,8 @@ from pathlib import Path
 from mcap.records import Channel, Message, Schema
 from mcap.writer import CompressionType, Writer
 
+from pbd_grasp.infra import safefile
+
 from .mcapfile import BagError, check_regular
 from .metadata import METADATA_FILE, BagMetadata, TopicInfo, span, write_metadata
 from .reader import mcap_files, scan_file
@@ -112,7 +114,10 @@ def recover(bag_dir: Path | str) -> RecoveryReport:
         raise RecoverError(f"{meta}: not a regular file; remove it, then recover again")
     for path in files:
         try:
+            safefile.inside(bag_dir, path.name)  # a link to a file outside the bag is not the bag's
             check_regular(path)
+        except safefile.UnsafePathError as err:
+            raise RecoverError(f"{err}: remove it, then recover again (nothing was changed)") from None
         except BagError as err:
             raise RecoverError(f"{err}: remove or rename it, then recover again (nothing was changed)") from None
     (bag_dir / RESERVE_FILE).unlink(missing_ok=True)  # a killed recorder's reserve: room for the repair

@@ -16,6 +16,7 @@ import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 
 
 def add_arguments(parser) -> None:
@@ -114,7 +115,6 @@ def _save_png(confusion, accuracy, path: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     m = np.asarray(confusion)
     ax.imshow(m, cmap="Blues")
@@ -127,7 +127,7 @@ def _save_png(confusion, accuracy, path: Path) -> str:
     ax.set_ylabel("demonstrated")
     ax.set_title(f"Grasp recognition, held-out demonstrators: {100 * accuracy:.1f} %")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    safefile.figure(fig, path, dpi=100)
     plt.close(fig)
     return str(path)
 

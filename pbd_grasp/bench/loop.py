@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 from pbd_grasp.lane.lockstep import LATE_S, SPIN_S
 from pbd_grasp.vocabulary import OBJECTS, PLACED, TICK_S, Approach, ObjectPlacement, TablePose
 
@@ -137,7 +138,6 @@ def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(8, 5))
     bins = np.geomspace(50e-6, 50e-3, 90)
     for name, lat in latencies.items():
@@ -149,7 +149,7 @@ def _save_png(latencies: dict[str, np.ndarray], path: Path) -> str:
            ylabel="ticks", title="Two-process 1 kHz loop (dashed 0.5 ms, dotted 1 ms)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    safefile.figure(fig, path, dpi=100)
     plt.close(fig)
     return str(path)
 

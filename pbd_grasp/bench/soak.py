@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
-from pbd_grasp.infra import procfs
+from pbd_grasp.infra import procfs, safefile
 
 SAMPLE_S = 0.5  # /proc sampling period [s]
 GOAL_RSS_GROWTH = 0.05  # largest allowed growth of a node's peak RSS, last third over first third
@@ -137,7 +137,6 @@ def _save_png(cycles: list[dict], path: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig, (rss_ax, wall_ax) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     x = [c["cycle"] for c in cycles]
     for name in sorted({n for c in cycles for n in c["nodes"]}):
@@ -150,7 +149,7 @@ def _save_png(cycles: list[dict], path: Path) -> str:
     wall_ax.set_ylabel("wall time [s]")
     wall_ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    safefile.figure(fig, path, dpi=100)
     plt.close(fig)
     return str(path)
 

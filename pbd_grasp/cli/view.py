@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 
 
 def register(subparsers) -> None:
@@ -109,8 +110,7 @@ def run(args) -> int:
         a.axvline(shot["time_s"], color="r", linewidth=0.8)
         a.tick_params(labelsize=7)
     fig.tight_layout()
-    args.png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.png)
+    safefile.figure(fig, args.png)
     plt.close(fig)
     print(f"{args.png}: {len(shot['markers'])} markers at t = {shot['time_s']:.3f} s")
     return 0

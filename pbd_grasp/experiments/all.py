@@ -25,6 +25,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 from pbd_grasp.planning import experience
 
 NAME = "all"
@@ -160,7 +161,7 @@ def run(args) -> dict:
                          "the report names a clean commit, or pass --allow-dirty")
     args.db = Path(args.db) if args.db else experience.default_db_path()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    safefile.folder(out)
     report_path = Path(args.report) if args.report else out / "REPORT.md"
     plan = steps(args)
     started, wall_start, load_start = datetime.now(timezone.utc), time.perf_counter(), load()
@@ -194,8 +195,7 @@ def run(args) -> dict:
                                     [[r.key, r.what, r.paper, r.ours] for r in summary])
     before = report.read_summary(args.before) if args.before else None
     text = report.render(results, summary, run_info, out, report_path, before)
-    report_path.parent.mkdir(parents=True, exist_ok=True)
-    report_path.write_text(text, encoding="utf-8")
+    safefile.write(report_path, text)
     failed = [f"{t['step']}: {t['error']}" for t in timing if t["error"]]
     return {"csv": str(summary_path), "png": "", "markdown": str(report_path), "failures": failed,
             "table": common.markdown_table(["what", "paper", "ours"], [[r.what, r.paper, r.ours] for r in summary]),

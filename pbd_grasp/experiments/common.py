@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 from pbd_grasp.learning import sweep
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.planning import approaches, experience
@@ -125,12 +126,11 @@ def figure(**kwargs):
 
 def write_csv(path: Path, header: list[str], rows: list[list]) -> Path:
     """Write one CSV file (folders created); returns its path."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="", encoding="utf-8") as f:
+    def lines(f) -> None:
         writer = csv.writer(f)
         writer.writerow(header)
         writer.writerows(rows)
-    return path
+    return safefile.text(path, lines)
 
 
 def markdown_table(header: list[str], rows: list[list]) -> str:
@@ -146,8 +146,7 @@ def write_outputs(ctx: Context, name: str, header: list[str], rows: list[list], 
     the markdown."""
     csv_path = write_csv(ctx.out / f"{name}.csv", header, rows)
     md_path = ctx.out / f"{name}.md"
-    md_path.write_text(markdown, encoding="utf-8")
-    png_path = ctx.out / f"{name}.png"
-    figure.savefig(png_path, dpi=110, bbox_inches="tight")
+    safefile.write(md_path, markdown, root=ctx.out)
+    png_path = safefile.figure(figure, ctx.out / f"{name}.png", root=ctx.out, dpi=110, bbox_inches="tight")
     return {"csv": str(csv_path), "markdown": str(md_path), "png": str(png_path),
             "table": markdown}

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from pbd_grasp.experiments import common
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import DYNAMIC, PLACED, Approach, ObjectPlacement, TablePose
 
@@ -148,12 +149,12 @@ def run(args) -> dict:
     ctx = common.Context(args)
     ctx.learn(OBJECT, GRASP, VARIANT, DYNAMIC)
     top = experience.ranked_approaches(ctx.db, OBJECT, GRASP, VARIANT, DYNAMIC, 3)
-    ctx.out.mkdir(parents=True, exist_ok=True)
+    safefile.folder(ctx.out)
     figure6, outcomes = fig6(ctx, top)
-    figure6.savefig(ctx.out / "fig6.png", dpi=100, bbox_inches="tight")
+    safefile.figure(figure6, ctx.out / "fig6.png", root=ctx.out, dpi=100, bbox_inches="tight")
     lines = [f"- Fig. 6 (fig6.png): ranks 1-{len(top)} re-run here: {', '.join(outcomes)}."]
     figure_best, cases = best_grasps(ctx)
-    figure_best.savefig(ctx.out / "best_grasps.png", dpi=100, bbox_inches="tight")
+    safefile.figure(figure_best, ctx.out / "best_grasps.png", root=ctx.out, dpi=100, bbox_inches="tight")
     graph, failed = None, []
     if not args.no_graph and len(top) >= 3:
         try:
@@ -170,6 +171,6 @@ def run(args) -> dict:
     lines.append(f"- Every learned best grasp (best_grasps.png): {'; '.join(cases)}.")
     md = "# Figs. 6 and 7\n\n" + "\n".join(lines) + "\n"
     md_path = ctx.out / "grasp_figures.md"
-    md_path.write_text(md, encoding="utf-8")
+    safefile.write(md_path, md, root=ctx.out)
     return {"markdown": str(md_path), "csv": "", "png": str(ctx.out / "fig6.png"), "table": md,
             "fig6_outcomes": outcomes, "fig7": graph, "best_grasps": cases, "failures": failed}

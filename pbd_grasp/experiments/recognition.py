@@ -14,6 +14,7 @@ from pathlib import Path
 
 from pbd_grasp.experiments import common
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import safefile
 
 NAME = "recognition"
 PAPER_GRASP = 0.96
@@ -63,7 +64,7 @@ def run(args) -> dict:
     out = Path(args.out)
     csv_path = common.write_csv(out / f"{NAME}.csv", header, rows)
     md_path = out / f"{NAME}.md"
-    md_path.write_text(md, encoding="utf-8")
+    safefile.write(md_path, md, root=out)
     return {"csv": str(csv_path), "markdown": str(md_path), "png": g.get("confusion_png", ""), "table": md,
             "grasp_accuracy": g["accuracy"], "object_accuracy": o["recognition_rate"],
             "which_moved_accuracy": o["which_moved_accuracy"]}

@@ -23,6 +23,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.infra import safefile
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -261,14 +262,14 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     opts.demonstrator = defaults["demonstrator"] if opts.demonstrator is None else opts.demonstrator
     opts.seed = defaults["seed"] if opts.seed is None else opts.seed
     out = Path(opts.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    safefile.folder(out)
     bag_dir = out / "bag"
     if bag_dir.exists():
         raise FileExistsError(f"{bag_dir} exists: choose another --out or remove it")
     report.bag = str(bag_dir)
     started = time.monotonic()
     refused = False
-    launcher = Launcher(out / "logs")
+    launcher = Launcher(out / "logs", root=out)
     cell = Cell(launcher)
     cell.progress = opts.progress
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
@@ -324,7 +325,8 @@ def bridge_port() -> int:
 def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
-    others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"])
+    others = Launcher(launcher.log_dir, root=launcher.root,
+                      processes=[p for p in launcher.processes if p.name != "recorder"])
     others.stop_all()
     for process in recorder:
         launcher.stop(process, timeout_s=15.0)

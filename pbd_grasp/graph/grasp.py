@@ -12,7 +12,6 @@ starts once every recorder on the graph subscribes to the episode's topics (at m
 """
 from __future__ import annotations
 
-import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -23,6 +22,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 from pbd_grasp.graph.client import private_client, shared_client
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
+from pbd_grasp.infra import safefile
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
@@ -46,7 +46,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     if "hand_sim" in remote and (realtime or snapshot):
         raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
                          "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
-    snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
+    # hand_sim's snapshot folder: removed on every exit path (TemporaryDirectory's finalizer on an exception)
+    snapshot_tmp = tempfile.TemporaryDirectory(prefix="pbd_grasp_snap_") if snapshot else None
+    snapshot_dir = Path(snapshot_tmp.name) if snapshot_tmp else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
     with Launcher(log_dir) as launcher:
@@ -69,8 +71,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     if snapshot and snapshot_dir:
         made = snapshot_dir / f"{plan.plan_id}.png"
         if made.is_file():
-            shutil.move(str(made), snapshot)
+            safefile.write(snapshot, made.read_bytes())  # never through a link at the named path
             out["snapshot"] = str(snapshot)
+        snapshot_tmp.cleanup()
     episode_log = log_dir / f"{plan.plan_id}.npz"
     out["episode_log"] = str(episode_log) if episode_log.is_file() else None
     return out

@@ -17,7 +17,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pbd_grasp.infra import procfs
+from pbd_grasp.infra import procfs, safefile
 from pbd_grasp.infra.resources import config_path, share_dir
 
 
@@ -91,10 +91,12 @@ class Launcher:
     log_dir: Path
     env: dict[str, str] | None = None
     processes: list[NodeProcess] = field(default_factory=list)
+    root: Path | None = None  # the folder the user named that holds log_dir (default: log_dir itself)
 
     def __post_init__(self):
         self.log_dir = Path(self.log_dir)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.root = Path(self.root) if self.root is not None else self.log_dir
+        safefile.folder(self.log_dir, self.root)  # never through a planted link (logs -> elsewhere)
 
     def start(
         self,
@@ -119,7 +121,7 @@ class Launcher:
         env.setdefault("PYTHONUNBUFFERED", "1")
         env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_path("fastdds.xml")))  # 50 ms heartbeats
         env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
-        with open(log_path, "wb") as log:
+        with safefile.create(log_path, root=self.root, replace=True) as log:
             popen = subprocess.Popen(
                 [*PARENT_DEATH_SIGNAL, *command], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=env, start_new_session=True,

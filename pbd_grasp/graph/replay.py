@@ -113,7 +113,7 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
     limits.bounded("rate", rate, 1e-3, 1e3)
     deadline_s = min(timeout_s or checked.metadata.duration_ns * 1e-9 / rate + MARGIN_S, limits.MAX_WAIT_S)
     started = time.monotonic()
-    with Launcher(Path(out_dir) / "logs") as launcher:
+    with Launcher(Path(out_dir) / "logs", root=Path(out_dir)) as launcher:
         with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:
             events = client.collect(DemonstrationEvent, "/demo/event", EVENTS)
             plans = client.collect(GraspPlan, "/grasp/plan", LATCHED)

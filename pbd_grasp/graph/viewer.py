@@ -13,7 +13,7 @@ import sys
 import time
 
 from pbd_grasp.graph.processes import Launcher, NodeProcess
-from pbd_grasp.infra import procfs
+from pbd_grasp.infra import procfs, safefile
 
 
 def free_port() -> int:
@@ -48,7 +48,7 @@ class LiveViewer:
         # The client writes to its own append-mode descriptor; this process reads the file by path (a
         # shared file offset, seeked here while the client writes, garbled the log).
         self._log_path = launcher.log_dir / "foxglove_client.log"
-        self._log = open(self._log_path, "a")
+        self._log = safefile.create(self._log_path, root=launcher.root, append=True)
         self.client = subprocess.Popen(
             [sys.executable, "-m", "pbd_grasp.viz.foxglove_client", "--url", f"ws://127.0.0.1:{self.port}",
              "--seconds", "86400"], stdout=self._log, stderr=subprocess.STDOUT, env=self._env)

@@ -13,6 +13,7 @@ import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.grasp_recognition.features import FEATURE_NAMES
+from pbd_grasp.infra import safefile
 from pbd_grasp.infra.resources import share_path
 
 
@@ -74,11 +75,8 @@ class GraspClassifier:
 
     def save(self, path: str | Path) -> Path:
         """Write the model to `path` (.npz), creating the folder."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, class_names=np.array(self.class_names), feature_names=np.array(FEATURE_NAMES),
-                 mean=self.mean, scale=self.scale, coef=self.coef, intercept=self.intercept)
-        return path
+        return safefile.npz(path, dict(class_names=np.array(self.class_names), feature_names=np.array(FEATURE_NAMES),
+                                       mean=self.mean, scale=self.scale, coef=self.coef, intercept=self.intercept))
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "GraspClassifier":

@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.infra import safefile
 from pbd_grasp.learning.early_stop import EarlyStop
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
@@ -83,7 +84,7 @@ class EpisodeLog:
     def save(self, path) -> None:
         """Write an .npz file (arrays + contact time)."""
         contact = np.nan if self.contact_time_s is None else self.contact_time_s
-        np.savez(path, contact_time_s=contact, **{n: getattr(self, n) for n in self.ARRAYS})
+        safefile.npz(path, {"contact_time_s": contact} | {n: getattr(self, n) for n in self.ARRAYS})
 
     @classmethod
     def load(cls, path) -> "EpisodeLog":

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pbd_grasp.infra import safefile
 from pbd_grasp.vision.camera import CameraModel
 from pbd_grasp.vision.descriptors import Vocabulary
 from pbd_grasp.vision.pose import TopFace
@@ -133,8 +134,7 @@ class RfchModel:
             arrays[f"obj{i}_shape_points"] = o.shape_points
             if o.top_face is not None:
                 arrays[f"obj{i}_top_face"] = o.top_face.features.astype(np.float16)
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **arrays)
+        safefile.npz(path, arrays, compressed=True)
 
     @classmethod
     def load(cls, path: str | Path) -> "RfchModel":

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pbd_grasp.infra import safefile
 from pbd_grasp.viz.plots import plot_grasp_log
 from pbd_grasp.vocabulary import ACTUATED_JOINTS, stamp_ns
 
@@ -74,7 +75,7 @@ def write_outputs(bag: Path, out: Path, plan_id: str = "") -> dict[str, str]:
     log = grasp_log(bag)
     outputs = {}
     counts_path = out / "topic_counts.json"
-    counts_path.write_text(json.dumps(topic_counts(bag), indent=1, sort_keys=True))
+    safefile.write(counts_path, json.dumps(topic_counts(bag), indent=1, sort_keys=True), root=out)
     outputs["topic_counts"] = str(counts_path)
     if len(log["time_s"]):
         t = log["time_s"]

@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (backend first)
 import numpy as np  # noqa: E402
 
+from pbd_grasp.infra import safefile  # noqa: E402
+
 PAD_LABELS = ("pad f1", "pad f2", "pad f3")
 JOINT_LABELS = ("spread", "f1", "f2", "f3")
 
@@ -43,8 +45,7 @@ def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tact
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=100)
+    path = safefile.figure(fig, path, dpi=100)
     plt.close(fig)
     return path
 
