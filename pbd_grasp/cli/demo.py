@@ -36,6 +36,10 @@ def register(subparsers) -> None:
                         help="nodes (or a side: robot = hand_sim hybrid_controller, teacher = glove grasp_classifier "
                              "object_recognizer grasp_mapper) that run on another host, started there with "
                              "`pbd-grasp nodes` on the same ROS_DOMAIN_ID: waited for instead of started")
+    parser.add_argument("--domain-id", type=_args.domain_id,
+                        help="ROS_DOMAIN_ID of the started nodes (default: a private random one with localhost "
+                             "discovery, printed; with --remote: the environment's ROS_DOMAIN_ID and discovery); "
+                             "docs/exposure.md")
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
@@ -63,7 +67,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, remote=args.remote)
+                       bridge=args.bridge, remote=args.remote, domain_id=args.domain_id)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -21,8 +21,8 @@ import yaml
 from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
-from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
-from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, private_client, shared_client
+from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, discovery
 from pbd_grasp.infra import safefile
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
@@ -55,6 +55,8 @@ class DemoOptions:
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
     # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
     remote: tuple[str, ...] = ()
+    # ROS_DOMAIN_ID of the nodes: None = a private random one (with remote nodes: the environment's)
+    domain_id: int | None = None
 
 
 @dataclass
@@ -103,8 +105,15 @@ def _pose_tuple(pose) -> tuple[float, float, float]:
 class Cell:
     """The running graph seen from the orchestrator: a GraphClient with the demo's inboxes."""
 
-    def __init__(self, launcher: Launcher):
-        self.client = GraphClient("pbd_demo", watch=ProcessWatch(launcher))
+    def __init__(self, launcher: Launcher, here: tuple[str, ...] = (), remote: tuple[str, ...] = (),
+                 domain_id: int | None = None):
+        """Nodes `here` to start in a private domain (`domain_id` or a random free one, localhost discovery,
+        like `pbd-grasp grasp`); with `remote` nodes, in the shared one (`domain_id` or the environment's
+        ROS_DOMAIN_ID and discovery). Sets `launcher.env` for the nodes; raises CellRunning as the clients do."""
+        if remote:
+            self.client, launcher.env = shared_client("pbd_demo", launcher, here, domain_id)
+        else:
+            self.client, launcher.env = private_client("pbd_demo", launcher, here, domain_id)
         self.progress: Callable[[str], None] = print
         self.inbox = {key: self.client.collect(msg_type, topic, qos) for key, msg_type, topic, qos in (
             ("human", HumanGrasp, "/grasp/human", EVENTS),
@@ -270,12 +279,14 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     started = time.monotonic()
     refused = False
     launcher = Launcher(out / "logs", root=out)
-    cell = Cell(launcher)
-    cell.progress = opts.progress
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
     here = tuple(n for n in wanted if n not in opts.remote)
+    cell = Cell(launcher, here, opts.remote, opts.domain_id)
+    cell.progress = opts.progress
+    where = f"{', '.join(opts.remote)} on other hosts, {discovery(launcher.env)}" if opts.remote else "localhost"
+    opts.progress(f"demo: node processes in ROS_DOMAIN_ID={cell.client.context.get_domain_id()} ({where}); "
+                  f"logs in {launcher.log_dir}")
     try:
-        cell.client.refuse_other_cell(here)
         t = time.monotonic()
         for node in here:
             params = node_parameters(node, opts, bag_dir, out)

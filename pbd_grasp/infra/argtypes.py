@@ -128,6 +128,8 @@ SQLITE_MAGIC = b"SQLite format 3\x00"
 def sqlite_db(text: str) -> Path:
     """A grasp-experience database: an SQLite file that is writable, or a new file in a writable folder."""
     path = Path(text)
+    if os.path.islink(path):  # dangling or not: sqlite would create or change the file it points to
+        raise argparse.ArgumentTypeError(f"{path} is a symbolic link (to {os.readlink(path)}): name the file itself")
     if path.exists():
         if not path.is_file():
             raise argparse.ArgumentTypeError(f"{path} is not a file")
@@ -149,7 +151,8 @@ MAX_LOCAL_WORKERS = 256
 
 
 def scheduler(text: str) -> str:
-    """A Dask scheduler to run sweeps on: 'tcp://HOST:PORT' (a running `dask scheduler`) or 'local:N'
+    """A Dask scheduler to run sweeps on: 'tcp://HOST:PORT' or 'tls://HOST:PORT' (a running `dask
+    scheduler`; TLS: docs/exposure.md) or 'local:N'
     (a LocalCluster of N worker processes on this machine, 1 <= N <= 256); returned as given."""
     from urllib.parse import urlsplit
 
@@ -164,8 +167,8 @@ def scheduler(text: str) -> str:
         port = parts.port
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"not a scheduler address {text!r}: {exc}") from None
-    if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
-        raise argparse.ArgumentTypeError(f"not tcp://HOST:PORT or local:N: {text!r}")
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise argparse.ArgumentTypeError(f"not tcp://HOST:PORT, tls://HOST:PORT or local:N: {text!r}")
     return text
 
 
@@ -174,7 +177,7 @@ def add_executor_arguments(parser, workers_default: int = 2) -> None:
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=workers, default=workers_default,
                        help=f"local worker processes (0 = in this process; default {workers_default})")
-    where.add_argument("--scheduler", type=scheduler, metavar="tcp://HOST:PORT|local:N",
+    where.add_argument("--scheduler", type=scheduler, metavar="tls://HOST:PORT|tcp://HOST:PORT|local:N",
                        help="run the jobs on a Dask cluster: a running `dask scheduler` and its `dask worker`s "
                             "(README: more than one machine), or local:N, a LocalCluster of N worker processes "
                             "here; the client alone writes the database")

@@ -273,6 +273,7 @@ def connect(scheduler: str, connect_timeout_s: float = CONNECT_TIMEOUT_S,
             stack.callback(cluster.close, timeout=CLOSE_TIMEOUT_S)
             client = Client(cluster)
         else:
+            probe(scheduler, connect_timeout_s)
             try:
                 client = Client(scheduler, timeout=connect_timeout_s)
             except (OSError, TimeoutError) as exc:
@@ -290,6 +291,42 @@ def connect(scheduler: str, connect_timeout_s: float = CONNECT_TIMEOUT_S,
             # a traceback; the lost scheduler is already named by the exception.
             logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
             raise
+
+
+def probe(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """Ask `scheduler` ('tcp://' or 'tls://HOST:PORT', TLS settings from the Dask config) for its identity,
+    all of it within timeout_s [s]; ClusterError naming the address when it does not answer as a Dask
+    scheduler. distributed's own connect waits for the handshake without its timeout: a port that accepts
+    TCP and never answers (not Dask, or plain TCP to a TLS scheduler) hung `learn` for >= 590 s."""
+    import asyncio
+
+    from distributed.comm import connect as comm_connect
+    from distributed.security import Security
+
+    security = Security()
+    if scheduler.startswith("tls://") and not (security.tls_ca_file and security.tls_client_cert):
+        raise ClusterError(f"{scheduler}: TLS needs the cluster's CA and a client certificate in the Dask config "
+                           "(DASK_DISTRIBUTED__COMM__TLS__CA_FILE, __CLIENT__CERT, __CLIENT__KEY: docs/exposure.md)")
+
+    async def identity() -> dict:
+        comm = await comm_connect(scheduler, timeout=timeout_s, **security.get_connection_args("client"))
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        answer = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+    except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
+        raise ClusterError(f"no dask scheduler answers at {scheduler} within {timeout_s:g} s "
+                           f"({type(exc).__name__}: {str(exc) or 'nothing came back'}): is it a dask scheduler, "
+                           "and tcp:// vs tls:// as it listens?") from None
+    except Exception as exc:  # noqa: BLE001 - whatever the peer sent: it is not a scheduler to use
+        raise ClusterError(f"{scheduler} does not answer as a dask scheduler ({type(exc).__name__}: "
+                           f"{exc})") from None
+    if not isinstance(answer, dict) or answer.get("type") != "Scheduler":
+        raise ClusterError(f"{scheduler} is not a dask scheduler (its identity: {str(answer)[:200]})")
 
 
 def _checked_workers(client, address: str, timeout_s: float) -> dict[str, int]:

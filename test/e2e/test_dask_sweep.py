@@ -261,3 +261,80 @@ def test_a_task_that_kills_every_worker_it_runs_on_is_a_clear_error(local2):
     with pytest.raises(cluster.ClusterError, match="a task killed every dask worker process that ran it"):
         task.result(timeout=240)
     wait_for(lambda: len(local2.client.run(os.getpid)) == 2, 120, "two workers again")
+
+
+def test_a_port_that_is_not_a_dask_scheduler_fails_within_the_timeout_naming_it(tmp_path):
+    """A port that accepts TCP and never answers (not Dask, or tcp:// to a TLS scheduler): distributed's
+    handshake has no timeout of its own, and `learn` hung for >= 590 s."""
+    listener = socket.create_server(("127.0.0.1", 0))
+    accepted = []
+    threading.Thread(target=lambda: accepted.extend(listener.accept() for _ in range(4)), daemon=True).start()
+    address = f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+    try:
+        t = time.monotonic()
+        done = subprocess.run(cli(*LEARN, "--scheduler", address, "--db", str(tmp_path / "exp.sqlite"),
+                                  "--no-progress"), capture_output=True, text=True, timeout=120)
+        took_s = time.monotonic() - t
+    finally:
+        listener.close()
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.strip().splitlines()[-1].startswith(f"pbd-grasp learn: no dask scheduler answers at {address}")
+    assert accepted and took_s < cluster.CONNECT_TIMEOUT_S + 15 and "Traceback" not in done.stderr
+    assert not (tmp_path / "exp.sqlite").exists() or done_jobs(tmp_path / "exp.sqlite") == 0
+
+
+def tls_files(folder):
+    """A CA and one certificate for scheduler, workers and client, made by the commands of docs/exposure.md."""
+    run = lambda *args: subprocess.run(["openssl", *args], cwd=folder, check=True, capture_output=True)  # noqa: E731
+    run("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2", "-subj", "/CN=pbd_grasp cluster CA",
+        "-keyout", "ca.key", "-out", "ca.pem")
+    run("req", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=pbd_grasp", "-keyout", "cluster.key", "-out",
+        "cluster.csr")
+    (folder / "ext.cnf").write_text("subjectAltName=DNS:localhost,IP:127.0.0.1\n"
+                                    "extendedKeyUsage=serverAuth,clientAuth\n")
+    run("x509", "-req", "-in", "cluster.csr", "-CA", "ca.pem", "-CAkey", "ca.key", "-CAcreateserial", "-days", "2",
+        "-extfile", "ext.cnf", "-out", "cluster.pem")
+    tls = ["--tls-ca-file", str(folder / "ca.pem"), "--tls-cert", str(folder / "cluster.pem"),
+           "--tls-key", str(folder / "cluster.key")]
+    env = {"DASK_DISTRIBUTED__COMM__REQUIRE_ENCRYPTION": "True",
+           "DASK_DISTRIBUTED__COMM__TLS__CA_FILE": str(folder / "ca.pem"),
+           "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT": str(folder / "cluster.pem"),
+           "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY": str(folder / "cluster.key")}
+    return tls, env
+
+
+def test_the_tls_recipe_runs_the_sweep_and_refuses_clients_without_the_certificate(pool_reference, tmp_path):
+    """docs/exposure.md: scheduler, workers and dashboard on a named address, mutual TLS, encryption required."""
+    tls, env = tls_files(tmp_path)
+    dask = DaskProcesses(tmp_path)
+    dask.env.update(env)
+    port, dashboard = free_port(), free_port()
+    address = f"tls://127.0.0.1:{port}"
+    try:
+        dask.start("scheduler", "dask", "scheduler", "--protocol", "tls", "--host", "127.0.0.1", "--port",
+                   str(port), "--dashboard-address", f"127.0.0.1:{dashboard}", *tls)
+        dask.start("worker", "dask", "worker", address, "--nworkers", "2", "--nthreads", "1", "--host",
+                   "127.0.0.1", "--no-dashboard", "--death-timeout", "30s", *tls)
+        log = tmp_path / "scheduler.log"
+        wait_for(lambda: log.read_text().count("Register worker") == 2, 120, "two workers registered")
+        listening = subprocess.run(["ss", "-Hltn"], capture_output=True, text=True).stdout
+        assert f"127.0.0.1:{port} " in listening and f"127.0.0.1:{dashboard} " in listening
+        assert f"0.0.0.0:{port} " not in listening and f"*:{port} " not in listening
+
+        db = tmp_path / "exp.sqlite"
+        done = subprocess.run(cli(*LEARN, "--scheduler", address, "--db", str(db), "--json", "--no-progress"),
+                              capture_output=True, text=True, timeout=600, env=dict(os.environ, **env))
+        assert done.returncode == 0, done.stderr
+        assert table(db) == table(pool_reference)
+
+        plain = {k: v for k, v in os.environ.items() if not k.startswith("DASK_DISTRIBUTED__COMM")}
+        for scheme, why in (("tls", "TLS"), ("tcp", "")):  # no certificate; plain TCP to the TLS port
+            t = time.monotonic()
+            refused = subprocess.run(cli(*LEARN, "--scheduler", f"{scheme}://127.0.0.1:{port}", "--db",
+                                         str(tmp_path / f"{scheme}.sqlite"), "--no-progress"),
+                                     capture_output=True, text=True, timeout=120, env=plain)
+            assert refused.returncode == 1 and time.monotonic() - t < cluster.CONNECT_TIMEOUT_S + 15
+            last = refused.stderr.strip().splitlines()[-1]
+            assert f"127.0.0.1:{port}" in last and why in last and "Traceback" not in refused.stderr
+    finally:
+        dask.stop()

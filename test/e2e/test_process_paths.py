@@ -110,6 +110,11 @@ def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp
 
 def test_a_demo_killed_with_sigkill_leaves_no_node_running_and_a_finished_bag(tmp_path, ros_env):
     demo, nodes = demo_teaching(tmp_path)
+    # isolated like `grasp` by default: not the environment's domain, localhost-only discovery
+    for pid in nodes:
+        env = dict(item.split("=", 1) for item in Path(f"/proc/{pid}/environ").read_text().split("\0") if "=" in item)
+        assert env["ROS_DOMAIN_ID"] != str(ros_env["domain_id"]) and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+        assert f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (localhost)" in demo.text("out")
     demo.process.kill()  # nothing of the command runs any more: the nodes learn it from the kernel
     assert demo.finish() == -signal.SIGKILL
     assert_all_stopped(nodes, 20.0)  # each node stops as on Ctrl-C: the recorder finishes its bag
@@ -137,9 +142,9 @@ def test_a_stopped_recorder_is_named_and_its_bag_is_still_finished(tmp_path, ros
     assert_finished_bag(tmp_path / "run" / "bag")  # SIGCONT before the stop: it could finish the file
 
 
-def test_another_cell_on_the_domain_is_refused_naming_it(launch_node, tmp_path):
+def test_another_cell_on_the_domain_is_refused_naming_it(launch_node, tmp_path, ros_env):
     launch_node("hand_sim", {"camera_rate_hz": 0.0}, services=["/hand_sim/reset_scene"])
-    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo = Command("demo", "--out", str(tmp_path / "run"), "--domain-id", str(ros_env["domain_id"]))
     assert demo.finish(60.0) == 2, demo.text()
     assert "another cell runs on ROS_DOMAIN_ID=" in demo.text("err") and "hand_sim" in demo.text("err")
     assert not (tmp_path / "run" / "bag").exists() and not children(demo.process.pid)
