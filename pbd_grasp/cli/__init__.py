@@ -15,6 +15,7 @@ import signal
 import sys
 
 from pbd_grasp.learning.cluster import ClusterError
+from pbd_grasp.planning.experience import DatabaseRefused
 
 
 class Stopped(BaseException):
@@ -74,6 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     except ClusterError as exc:  # no Dask scheduler or workers, or the scheduler lost: its message says which
         print(f"pbd-grasp {args.verb}: {exc}", file=sys.stderr)
         return 1
+    except DatabaseRefused as exc:  # a database file that is not ours to use: unchanged, its message says why
+        print(f"pbd-grasp {args.verb}: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("pbd-grasp: interrupted (SIGINT); everything it started is stopped", file=sys.stderr)
         return 130

@@ -98,18 +98,87 @@ def default_db_path() -> Path:
     return Path(data_home) / "pbd_grasp" / "experience.sqlite"
 
 
-def connect(db_path: str | os.PathLike) -> sqlite3.Connection:
-    """Open (creating file, parent folder and schema if needed) the database at `db_path`."""
+LOCK_TIMEOUT_S = 10.0  # waiting for another process's lock on the database [s]
+
+
+class DatabaseRefused(ValueError):
+    """The database file is not one to use: a link, not SQLite, damaged, another program's, read-only or
+    locked. The message names the file and why; the file was not modified."""
+
+
+def _refusal(path: Path, exc: sqlite3.Error) -> DatabaseRefused:
+    text = str(exc)
+    if "locked" in text or "busy" in text:
+        return DatabaseRefused(f"{path}: locked by another process for {LOCK_TIMEOUT_S:g} s ({text}); "
+                               "wait for it to finish or use another --db")
+    if "readonly" in text or "read-only" in text or "unable to open" in text:
+        return DatabaseRefused(f"{path}: cannot be written ({text}): the file and its folder must be writable")
+    return DatabaseRefused(f"{path}: not a usable SQLite database ({text}); nothing was changed")
+
+
+def check_database(path: Path, write: bool = True) -> None:
+    """Refuse what `connect` must not open or change, before any write: a link (dangling or not), not a
+    regular file, not SQLite or damaged, another program's database (tables but no `attempts`, or an
+    `attempts` table of other columns), read-only (for `write`), locked for LOCK_TIMEOUT_S. The existing
+    file is opened read-only for the check (no journal-mode switch, no schema written)."""
+    if os.path.islink(path):
+        raise DatabaseRefused(f"{path}: a symbolic link (to {os.readlink(path)}); name the database file itself")
+    if not path.exists():
+        return
+    if not path.is_file():
+        raise DatabaseRefused(f"{path}: not a regular file")
+    if write and not (os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)):
+        raise DatabaseRefused(f"{path}: read-only (the database and its folder must be writable); nothing was "
+                              "changed")
+    try:
+        probe = sqlite3.connect(path.absolute().as_uri() + "?mode=ro", uri=True, timeout=LOCK_TIMEOUT_S)
+        try:
+            tables = {r[0] for r in probe.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            columns = {r[1] for r in probe.execute("PRAGMA table_info(attempts)")}
+        finally:
+            probe.close()
+    except sqlite3.Error as exc:
+        raise _refusal(path, exc) from None
+    if tables and "attempts" not in tables:
+        raise DatabaseRefused(f"{path}: another program's database (tables {sorted(tables)[:8]}, no 'attempts'); "
+                              "use another --db; nothing was changed")
+    missing = set(COLUMNS) - {"sim_params"} - columns  # sim_params is added to databases made before it
+    if "attempts" in tables and missing:
+        raise DatabaseRefused(f"{path}: its 'attempts' table is not this project's (no {sorted(missing)[:6]}); "
+                              "use another --db; nothing was changed")
+
+
+def connect(db_path: str | os.PathLike, write: bool = True) -> sqlite3.Connection:
+    """Open the database at `db_path`: with `write`, creating file, parent folder and schema if needed;
+    else read-only (a missing file is refused). DatabaseRefused (`check_database`) for a file that is not
+    this project's database or cannot be used, before anything in it is changed."""
     path = Path(db_path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    conn = sqlite3.connect(path, timeout=30.0)
-    conn.row_factory = sqlite3.Row
-    conn.execute("PRAGMA journal_mode=WAL")
-    conn.execute("PRAGMA synchronous=NORMAL")
-    conn.executescript(SCHEMA)
-    if "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}:
-        with conn:  # a database made before the column existed: its rows ran on the defaults
-            conn.execute("ALTER TABLE attempts ADD COLUMN sim_params TEXT NOT NULL DEFAULT ''")
+    check_database(path, write)
+    try:
+        if write:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            conn = sqlite3.connect(path, timeout=LOCK_TIMEOUT_S)
+        else:
+            if not path.is_file():
+                raise DatabaseRefused(f"{path}: no such database")
+            conn = sqlite3.connect(path.absolute().as_uri() + "?mode=ro", uri=True, timeout=LOCK_TIMEOUT_S)
+        conn.row_factory = sqlite3.Row
+        if not write:
+            if "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}:
+                conn.close()
+                raise DatabaseRefused(f"{path}: made before the sim_params column; open it once for writing "
+                                      "(`pbd-grasp learn`) to add it")
+            return conn
+        conn.execute("BEGIN IMMEDIATE")  # the write lock within LOCK_TIMEOUT_S, or refused now (not at a job's commit)
+        conn.execute("ROLLBACK")
+        conn.execute("PRAGMA journal_mode=WAL")
+        conn.execute("PRAGMA synchronous=NORMAL")
+        conn.executescript(SCHEMA)
+        if "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}:
+            with conn:  # a database made before the column existed: its rows ran on the defaults
+                conn.execute("ALTER TABLE attempts ADD COLUMN sim_params TEXT NOT NULL DEFAULT ''")
+    except sqlite3.Error as exc:
+        raise _refusal(path, exc) from None
     return conn
 
 
@@ -250,7 +319,7 @@ def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_gras
         raise ValueError(f"count must be a whole number >= 1, got {count!r}")
     if not Path(db_path).is_file():
         return []
-    conn = connect(db_path)
+    conn = connect(db_path, write=False)  # a reader never changes the file (no journal-mode switch)
     try:
         where = "a.purpose = ? AND a.object = ? AND a.grasp = ? AND a.outcome = ?"
         params: list = [LEARN, object_name, barrett_grasp, FORCE_CLOSURE]
