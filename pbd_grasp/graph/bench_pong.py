@@ -10,7 +10,7 @@ import sys
 
 from pbd_grasp_msgs.msg import HandCommand, TactileArray
 
-from pbd_grasp.nodes.cell_node import CellNode, enable_realtime, run_node
+from pbd_grasp.ros.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.ros.lockstep_io import FastLane
 from pbd_grasp.ros.qos import LOCKSTEP
 from pbd_grasp.vocabulary import HAND_DOF_NAMES

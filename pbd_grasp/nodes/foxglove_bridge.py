@@ -27,8 +27,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from pbd_grasp.bag.definitions import DefinitionNotFound
 from pbd_grasp.lane.lockstep import MIRRORED_TOPICS, VIEWER_PREFIX, viewer_topic
-from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters.foxglove_bridge import SCHEMA
+from pbd_grasp.ros.cell_node import CellNode, run_node
 from pbd_grasp.ros.discovery import message_class
 from pbd_grasp.ros.lockstep_io import FastLane
 from pbd_grasp.ros.parameters import declare

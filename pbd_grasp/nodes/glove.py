@@ -19,10 +19,10 @@ from sensor_msgs.msg import JointState
 from pbd_grasp.glove.demonstration import generate_demonstration, rest_samples
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES, SENSOR_NAMES
-from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters import section
 from pbd_grasp.parameters.glove import SCHEMA
 from pbd_grasp.robot import limits
+from pbd_grasp.ros.cell_node import CellNode, run_node
 from pbd_grasp.ros.messages import table_pose
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, STREAM

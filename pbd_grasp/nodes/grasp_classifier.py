@@ -22,10 +22,10 @@ from pbd_grasp.grasp_recognition.classifier import GraspClassifier
 from pbd_grasp.grasp_recognition.features import glove_vector, quaternion_xyzw
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
 from pbd_grasp.infra.streams import StampGuard
-from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.parameters import section
 from pbd_grasp.parameters.grasp_classifier import SCHEMA
 from pbd_grasp.robot import limits
+from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import LATCHED, STREAM, reader
 from pbd_grasp.vocabulary import set_stamp, stamp_s

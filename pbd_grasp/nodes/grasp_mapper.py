@@ -11,9 +11,9 @@ from __future__ import annotations
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
 from pbd_grasp_msgs.srv import PlanGrasp
 
-from pbd_grasp.nodes.cell_node import CellNode, run_node
 from pbd_grasp.parameters.grasp_mapper import SCHEMA
 from pbd_grasp.planning.mapping import GraspMapping, experience_lookup
+from pbd_grasp.ros.cell_node import CellNode, run_node
 from pbd_grasp.ros.messages import plan_message, table_pose
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, LATCHED

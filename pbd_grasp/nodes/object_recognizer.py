@@ -22,9 +22,9 @@ from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp.infra.resources import share_path
-from pbd_grasp.nodes.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.parameters.object_recognizer import SCHEMA
 from pbd_grasp.robot import limits
+from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, run_node
 from pbd_grasp.ros.messages import table_pose_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, MARKERS, reader

@@ -17,9 +17,9 @@ from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 
 from pbd_grasp.bag import BagError, MetadataError, TopicFilter, open_checked
-from pbd_grasp.nodes.cell_node import CellNode, StopRequest, init_ros
 from pbd_grasp.parameters import ParameterError
 from pbd_grasp.parameters.player import SCHEMA
+from pbd_grasp.ros.cell_node import CellNode, StopRequest, init_ros
 from pbd_grasp.ros.discovery import matching_qos, message_class
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.vocabulary import set_stamp

@@ -24,10 +24,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pbd_grasp.bag import BagWriter, RecordingStopped, TopicFilter, TopicInfo
-from pbd_grasp.nodes.cell_node import StopRequest, init_ros
 from pbd_grasp.parameters import ParameterError
 from pbd_grasp.parameters.recorder import SCHEMA
 from pbd_grasp.ros import rcl
+from pbd_grasp.ros.cell_node import StopRequest, init_ros
 from pbd_grasp.ros.discovery import matching_qos, message_class, offered_qos
 from pbd_grasp.ros.parameters import declare
 

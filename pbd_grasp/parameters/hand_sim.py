@@ -1,15 +1,38 @@
-"""Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml)."""
+"""Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml), and what they
+configure: the lockstep protocol's times (`pacer_settings`), the scene at start (`initial_objects`) and the
+simulator (`sim_params`)."""
 from pbd_grasp.lane.lockstep import SPIN_S, PacerSettings
 from pbd_grasp.parameters import Parameter, Schema
 from pbd_grasp.parameters.lane import REALTIME
 from pbd_grasp.robot import limits
-from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
+from pbd_grasp.robot.sim_settings import SimParams
+from pbd_grasp.vocabulary import OBJECTS, VARIANTS, ObjectPlacement, TablePose
 
 NEXT_EPISODE = " (takes effect at the next episode)"
+PACER = ("start_timeout_s", "tick_timeout_s", "resend_s", "realtime")  # PacerSettings' fields, in order
+
+
+def pacer_settings(values: dict) -> PacerSettings:
+    """The lockstep protocol's times of the parameters `values`."""
+    return PacerSettings(*(values[name] for name in PACER))
+
+
+def initial_objects(values: dict) -> list[ObjectPlacement]:
+    """The objects of parameters object_names and object_poses (x, y, phi per name)."""
+    poses = values["object_poses"]
+    return [ObjectPlacement(n, TablePose(*map(float, poses[3 * i:3 * i + 3])))
+            for i, n in enumerate(values["object_names"])]
+
+
+def sim_params(values: dict) -> SimParams:
+    """The simulator's settings of the parameters `values` (the arm, its reach, the breakaway)."""
+    return SimParams(arm_base_m=tuple(values["arm_base_m"]), reach_m=values["reach_m"],
+                     wrist_offset_m=values["wrist_offset_m"], breakaway=values["breakaway"],
+                     breakaway_force_n=values["breakaway_force_n"])
 
 
 def _check(values: dict) -> None:
-    PacerSettings(values["start_timeout_s"], values["tick_timeout_s"], values["resend_s"], values["realtime"])
+    pacer_settings(values)
     names, poses = values["object_names"], values["object_poses"]
     if len(poses) != 3 * len(names):
         raise ValueError(f"parameter 'object_poses' needs x, y, phi for each of the {len(names)} object_names, "

@@ -1,5 +1,7 @@
-"""MuJoCo simulation of the grasping cell: scene building (scene), hand placement (placement) and the
-simulator (simulator.HandSimulator). Offscreen rendering uses EGL unless MUJOCO_GL says otherwise."""
+"""MuJoCo simulation of the grasping cell: scene building (scene), the simulator (simulator.HandSimulator)
+and its parts, one job each: hand placement (placement), stepping with breakaway and tactile readings
+(stepping), contacts and grasp quality (evaluation), the kinematic auto-grasp (auto_grasp), images and
+camera models (rendering). Offscreen rendering uses EGL unless MUJOCO_GL says otherwise."""
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")

@@ -23,6 +23,8 @@ from pbd_grasp.robot.sim_settings import NO_SCALE
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, TablePose
 
 TABLE_TOP_Z = 0.75  # [m] world height of the table top
+FINGERS = ("f1", "f2", "f3")  # the BarrettHand's fingers (models/barrett_hand/bh280.xml)
+DISTAL_RATIO = 1.0 / 3.0  # distal / proximal angle of a coupled finger (before breakaway)
 # Height of each object's frame above the table top [m] when it rests upright, per variant.
 REST_HEIGHT_M = {
     ("rice_box", "primitive"): 0.095, ("rice_box", "detailed"): 0.095,

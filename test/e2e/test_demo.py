@@ -19,7 +19,7 @@ import pytest
 
 from pbd_grasp.infra.procfs import alive, children
 from pbd_grasp.infra.resources import share_path
-from pbd_grasp.nodes.cell_node import parse_published
+from pbd_grasp.ros.cell_node import parse_published
 from pbd_grasp.viz.demo_outputs import topic_counts
 
 DEMO_TIMEOUT_S = 600

@@ -15,7 +15,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from pbd_grasp.bag import BagReader, MetadataError, open_checked, recover
-from pbd_grasp.nodes.cell_node import parse_published
+from pbd_grasp.ros.cell_node import parse_published
 
 TRAFFIC = str(Path(__file__).parents[1] / "support" / "bag_traffic.py")
 

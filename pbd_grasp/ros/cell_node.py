@@ -76,6 +76,25 @@ class CellNode(Node):
                 return False
         return True
 
+    def serve(self, srv_type, name: str, callback, field: str = "success"):
+        """A service whose callback refuses a request by raising ValueError: the response then answers
+        `field` = False and message = the reason, logged once at WARN ('<last part of name> refused')."""
+        def answer(req, res):
+            try:
+                return callback(req, res)
+            except ValueError as exc:
+                setattr(res, field, False)
+                res.message = str(exc)
+                self.get_logger().warning(f"{name.rsplit('/', 1)[-1]} refused: {exc}")
+                return res
+        return self.create_service(srv_type, name, answer)
+
+    def retimer(self, timer, rate_hz: float, callback):
+        """Replace `timer` (or None) by one calling `callback` at rate_hz [Hz] (None when rate_hz is 0)."""
+        if timer is not None:
+            self.destroy_timer(timer)
+        return self.create_timer(1.0 / rate_hz, callback) if rate_hz > 0 else None
+
     def destroy_node(self) -> None:
         print(PUBLISHED_PREFIX + json.dumps(self.published_counts(), sort_keys=True), flush=True)
         super().destroy_node()
