@@ -1,4 +1,4 @@
-# The end-to-end demonstration `pbd-grasp demo` (pbd_grasp.orchestrator). Not a node: plain YAML.
+# The end-to-end demonstration `pbd-grasp demo` (pbd_grasp.graph.demo). Not a node: plain YAML.
 # Poses in the table frame (origin table centre, x right, y away from the camera, z up): x, y [m], phi [rad].
 scene:
   variant: primitive            # model the robot side simulates: primitive | detailed (paper Fig. 4)

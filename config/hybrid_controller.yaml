@@ -35,6 +35,6 @@ hybrid_controller:
     rt_priority: 0           # SCHED_FIFO priority of the node's threads (middleware one above); 0 = off
     lock_memory: true        # with rt_priority: mlockall (no page faults in the loop)
     spin_s: 0.0005              # busy-poll this long for the next state before blocking [s] (0: block;
-                                # pbd_grasp/nodes/lockstep.py says why; `bench loop --spin-s` measures it)
+                                # pbd_grasp/lane/lockstep.py says why; `bench loop --spin-s` measures it)
     episode_log_dir: ""         # if set: a per-tick log of every episode, <plan_id>.npz (Fig. 7 plots)
     episode_log_max_s: 60.0     # longest episode log kept [s]

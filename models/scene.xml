@@ -9,7 +9,7 @@
      "primitive" to "detailed" below (and the orange's z to 0.788, its rest height is 38 mm).
      Object frames sit at the centre of each primitive; a frame's z is the table top (0.75 m) plus the
      object's rest height (pbd_grasp.sim.scene.REST_HEIGHT_M); x, y and the turn about z are the layout
-     of test/test_models.py (LAYOUT). -->
+     of test/unit/test_models.py (LAYOUT). -->
 <mujoco model="pbd_cell_scene">
   <include file="scene/cell.xml"/>
   <include file="barrett_hand/bh280.xml"/>
@@ -17,7 +17,7 @@
   <!-- Where the viewer's free camera starts: from the teacher's side (-y), looking at the table and the
        hand behind it. Only the centre is set: the extent (computed, ~1.8 m) also sets the depth range of
        every render, and with it left alone table_cam renders this scene pixel for pixel as the
-       simulator does (test/test_models.py checks it). -->
+       simulator does (test/unit/test_models.py checks it). -->
   <statistic center="0 0.2 1.1"/>
   <visual>
     <global azimuth="90" elevation="-20"/>

@@ -13,8 +13,6 @@ import yaml
 
 METADATA_FILE = "metadata.yaml"
 VERSION = 9
-# rosbag2 spells "no limit" for deadline / lifespan / lease duration as this (INT64_MAX ns).
-INFINITE_S, INFINITE_NS = divmod(2**63 - 1, 1_000_000_000)
 
 
 class MetadataError(ValueError):

@@ -81,11 +81,6 @@ class GraspScheme:
         object.__setattr__(self, "duration_s", limits.bounded(
             "duration_s", self.duration_s, TICK_S, limits.MAX_EPISODE_S))
 
-    @property
-    def total_retraction_m(self) -> float:
-        """How far a precision grasp retracts after contact [m] (0 for power grasps)."""
-        return self.retractions * self.retraction_distance_m if self.strategy == PRECISION else 0.0
-
 
 @dataclass(frozen=True)
 class PlannedGrasp:

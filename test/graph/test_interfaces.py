@@ -37,7 +37,8 @@ def echo_process(graph, tmp_path):
 
 
 
-def test_every_type_round_trips_between_processes(graph, echo_process):
+@pytest.mark.usefixtures("echo_process")
+def test_every_type_round_trips_between_processes(graph):
     rclpy_node = graph.node
     received = {}
     publishers = []
