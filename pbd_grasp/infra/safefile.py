@@ -224,7 +224,3 @@ def inside(root: Path | str, name: str | Path) -> Path:
         raise UnsafePathError(path, f"a link to {path.resolve()}, outside the folder {root}")
     return path
 
-
-def is_link(path: Path | str) -> bool:
-    """Whether ``path`` itself is a symbolic link (dangling or not)."""
-    return os.path.islink(path)
