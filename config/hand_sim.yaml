@@ -9,6 +9,7 @@ hand_sim:
     spin_s: 0.0005           # busy-poll this long for the command before blocking [s] (0: block)
     resend_s: 0.02           # re-send the current state this often while its command is missing [s]
                              # (< tick_timeout_s: a lost state or command is re-sent before it times out)
+    controller_lost_s: 1.0   # no effort command at all this long during an episode -> controller_lost [s]
     camera_rate_hz: 1.0      # /camera/image_raw while no episode runs (rendering ~10-30 ms); 0 = off
     markers_rate_hz: 30.0    # /scene/markers during an episode, per second of simulated time (and on every
                              # scene or controller phase change); 0 = no markers

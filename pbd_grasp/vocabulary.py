@@ -59,6 +59,9 @@ SIMULATION_ERROR = "simulation_error"
 DISCARDED_TABLE = "discarded_table"
 DISCARDED_REACH = "discarded_reach"
 OUTCOMES = (FORCE_CLOSURE, FAILED, SIMULATION_ERROR, DISCARDED_TABLE, DISCARDED_REACH)
+# An episode of the node graph whose controller stopped answering (hand_sim's GraspResult only: a sweep
+# steps its controller in process and never stores it).
+CONTROLLER_LOST = "controller_lost"
 DISCARDS = (DISCARDED_TABLE, DISCARDED_REACH)
 # What placing the hand on an approach returns when it is not discarded.
 PLACED = "placed"

@@ -24,7 +24,7 @@ from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
 from pbd_grasp.infra import safefile
 from pbd_grasp.ros.qos import EVENTS
-from pbd_grasp.vocabulary import stamp_s
+from pbd_grasp.vocabulary import CONTROLLER_LOST, stamp_s
 
 NODES = SIDES["robot"]
 START_S = 60.0  # node processes up and matched [s]
@@ -129,8 +129,9 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
 def summary(result, status: list, wall_s: float) -> dict:
     """The printed fields: the GraspResult's (grasp_force_n = the simulator's sum of the hand-object
     contact normal forces) and the controller's last status (its grasp_force_n = the filtered pad
-    force the law controls), with the range of the latter after 3 s of simulated time."""
-    last = status[-1] if status else None
+    force the law controls), with the range of the latter after 3 s of simulated time. A controller that
+    stopped answering (CONTROLLER_LOST) is quoted by nothing: its last status predates the episode's end."""
+    last = status[-1] if status and result.outcome != CONTROLLER_LOST else None
     late = [s.grasp_force for s in status if stamp_s(s.header.stamp) >= 3.0]
     return {
         "outcome": result.outcome, "message": result.message, "plan_id": result.plan_id,

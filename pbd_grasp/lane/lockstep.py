@@ -116,6 +116,7 @@ PUBLISH = "publish"  # publish the state of the current tick
 RESEND = "resend"  # send the current tick's state again (its command is missing)
 TIMEOUT = "timeout"  # step on the last command (counted), then `stepped`
 START_TIMEOUT = "start_timeout"  # no first command: end the episode as failed
+LOST = "lost"  # no command at all for controller_lost_s: the controller stopped answering; end the episode
 FINISHED = "finished"  # the last tick was stepped: evaluate
 HOLD = "hold"  # real time, ahead of the wall clock: the state is released later by `poll`
 
@@ -128,15 +129,21 @@ class PacerSettings:
     tick_timeout_s: float = 0.05
     resend_s: float = 0.02
     realtime: bool = False
+    # No command of the episode at all this long (wall time) after the last one: the controller is lost.
+    # ros2_control's controller manager does the same with its hardware's read/write deadlines.
+    controller_lost_s: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("start_timeout_s", "tick_timeout_s", "resend_s"):
+        for name in ("start_timeout_s", "tick_timeout_s", "resend_s", "controller_lost_s"):
             value = getattr(self, name)
             if not 0.0 < value < float("inf"):
                 raise ValueError(f"{name} must be > 0 [s], got {value}")
         if self.resend_s >= self.tick_timeout_s:
             raise ValueError(f"resend_s ({self.resend_s} s) must be shorter than tick_timeout_s "
                              f"({self.tick_timeout_s} s): a lost state is re-sent before its tick times out")
+        if self.controller_lost_s <= self.tick_timeout_s:
+            raise ValueError(f"controller_lost_s ({self.controller_lost_s} s) must be longer than tick_timeout_s "
+                             f"({self.tick_timeout_s} s): a tick times out before the controller counts as lost")
 
 
 class Pacer:
@@ -165,7 +172,7 @@ class Pacer:
         self._episode_start = self.clock()
         self._origin = 0.0
         self._release: float | None = None
-        self._tick_sent = self._last_send = self._episode_start
+        self._tick_sent = self._last_send = self._last_command = self._episode_start
 
     def begin(self, n_ticks: int) -> str:
         """Start an episode of n_ticks >= 1 ticks at tick 0; returns PUBLISH (tick 0's state)."""
@@ -193,6 +200,7 @@ class Pacer:
             self.future_commands += 1
             return False
         now = self.clock()
+        self._last_command = now
         if not self.started:
             self.started = True
             self._origin = now
@@ -222,8 +230,10 @@ class Pacer:
     def poll(self) -> str:
         """The time-driven part, after every wake-up: PUBLISH a held real-time state that is due,
         RESEND the current state while its command is missing (every resend_s), TIMEOUT after
-        tick_timeout_s without it (step on the last command), START_TIMEOUT without a first command
-        within start_timeout_s; NOTHING otherwise."""
+        tick_timeout_s without it (step on the last command), LOST after controller_lost_s without any
+        command of the episode (the controller stopped answering: stepping on its last command would
+        report a grasp it never made), START_TIMEOUT without a first command within start_timeout_s;
+        NOTHING otherwise."""
         if not self.active:
             return NOTHING
         now = self.clock()
@@ -236,6 +246,8 @@ class Pacer:
         if not self.started:
             if now - self._episode_start > s.start_timeout_s:
                 return START_TIMEOUT
+        elif now - self._last_command > s.controller_lost_s:
+            return LOST
         elif now - self._tick_sent > s.tick_timeout_s:
             self.timeouts += 1
             return TIMEOUT

@@ -22,7 +22,17 @@ from pbd_grasp.lane.lockstep import Pacer, PacerSettings
 from pbd_grasp.learning.execution import approach_object
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.robot import limits
-from pbd_grasp.vocabulary import FAILED, HAND_DOF_NAMES, IDLE, PLACED, TICK_S, GraspOutcome, HandState, ObjectPlacement
+from pbd_grasp.vocabulary import (
+    CONTROLLER_LOST,
+    FAILED,
+    HAND_DOF_NAMES,
+    IDLE,
+    PLACED,
+    TICK_S,
+    GraspOutcome,
+    HandState,
+    ObjectPlacement,
+)
 
 
 def command_order(names) -> tuple[int, ...] | None:
@@ -36,22 +46,8 @@ def command_order(names) -> tuple[int, ...] | None:
     return tuple(names.index(n) for n in HAND_DOF_NAMES)
 
 
-def check_snapshot_dir(folder: str) -> None:
-    """ValueError unless `folder` ('' = no snapshots) is a folder grasp snapshots can be written to
-    (created if missing)."""
-    if folder:
-        try:
-            Path(folder).mkdir(parents=True, exist_ok=True)
-            probe = Path(folder) / ".hand_sim_write_test"
-            probe.touch()
-            probe.unlink()
-        except OSError as exc:
-            raise ValueError(f"parameter 'snapshot_dir' {folder!r} is not a writable folder: {exc}") from None
-
-
 def save_snapshot(sim, folder: str, plan_id: str) -> None:
     """Write the simulator's side view of the grasp (HandSimulator.snapshot) to folder/<plan_id>.png."""
-    Path(folder).mkdir(parents=True, exist_ok=True)
     sim.snapshot_png(Path(folder) / f"{limits.file_stem(plan_id, 'grasp')}.png")
 
 
@@ -207,6 +203,10 @@ class SimEpisodes:
             self._resend()  # the state or its command was lost (or not yet subscribed)
         elif action == lockstep.TIMEOUT:
             self._advance()  # on the last command
+        elif action == lockstep.LOST:
+            self.finish(CONTROLLER_LOST, f"controller lost: no effort command for controller_lost_s = "
+                                         f"{self.pacer.settings.controller_lost_s} s at tick {self.pacer.tick} "
+                                         f"({self.pacer.timeouts} tick timeouts); not evaluated")
         elif action == lockstep.START_TIMEOUT:
             self.finish(FAILED, f"no effort command within start_timeout_s = {self.pacer.settings.start_timeout_s} s")
 

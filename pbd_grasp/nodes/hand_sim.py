@@ -26,7 +26,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp.infra.cdr import LaneCommand
-from pbd_grasp.learning.sim_episodes import EpisodeResult, SimEpisodes, check_snapshot_dir, save_snapshot
+from pbd_grasp.learning.sim_episodes import EpisodeResult, SimEpisodes, save_snapshot
 from pbd_grasp.parameters.hand_sim import PACER, SCHEMA, initial_objects, pacer_settings, sim_params
 from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
@@ -57,7 +57,6 @@ class HandSimNode(CellNode):
         super().__init__("hand_sim")
         self.p = declare(self, SCHEMA, self._apply)
         p = self.p
-        check_snapshot_dir(p["snapshot_dir"])
         objects = initial_objects(p)
         self.sim = HandSimulator(objects, p["variant"], params=sim_params(p))
         self.state_out = StatePublisher(self)
@@ -91,8 +90,6 @@ class HandSimNode(CellNode):
             self.cell.pacer.settings = pacer_settings(self.p)
         elif name == "camera_rate_hz":
             self._start_camera()
-        elif name == "snapshot_dir":
-            check_snapshot_dir(value)
         elif name == "markers_rate_hz":
             self.feed.set_rate(value, self.sim.tick)
 

@@ -1,6 +1,8 @@
 """Parameters of node `hand_sim` (pbd_grasp.nodes.hand_sim; config/hand_sim.yaml), and what they
 configure: the lockstep protocol's times (`pacer_settings`), the scene at start (`initial_objects`) and the
 simulator (`sim_params`)."""
+import os
+
 from pbd_grasp.lane.lockstep import SPIN_S, PacerSettings
 from pbd_grasp.parameters import Parameter, Schema
 from pbd_grasp.parameters.lane import REALTIME
@@ -9,7 +11,7 @@ from pbd_grasp.robot.sim_settings import SimParams
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS, ObjectPlacement, TablePose
 
 NEXT_EPISODE = " (takes effect at the next episode)"
-PACER = ("start_timeout_s", "tick_timeout_s", "resend_s", "realtime")  # PacerSettings' fields, in order
+PACER = ("start_timeout_s", "tick_timeout_s", "resend_s", "realtime", "controller_lost_s")  # PacerSettings' fields
 
 
 def pacer_settings(values: dict) -> PacerSettings:
@@ -31,8 +33,26 @@ def sim_params(values: dict) -> SimParams:
                      breakaway_force_n=values["breakaway_force_n"])
 
 
+def snapshot_dir_problem(folder: str) -> str:
+    """'' when `folder` ('' = no snapshots) is an existing folder hand_sim can write PNGs into, else why
+    not. Checked in the set answer (a run-time value that failed later ended the node with a traceback),
+    and nothing is created: a remote `ros2 param set` must not make folders on hand_sim's host."""
+    if not folder:
+        return ""
+    if "\0" in folder or len(folder) > limits.MAX_PATH_CHARS:
+        return f"parameter 'snapshot_dir' is not a path (NUL or > {limits.MAX_PATH_CHARS} characters)"
+    if not os.path.isdir(folder):
+        return f"parameter 'snapshot_dir' {folder!r} is not an existing folder (create it first)"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"parameter 'snapshot_dir' {folder!r} is not writable"
+    return ""
+
+
 def _check(values: dict) -> None:
     pacer_settings(values)
+    problem = snapshot_dir_problem(values["snapshot_dir"])
+    if problem:
+        raise ValueError(problem)
     names, poses = values["object_names"], values["object_poses"]
     if len(poses) != 3 * len(names):
         raise ValueError(f"parameter 'object_poses' needs x, y, phi for each of the {len(names)} object_names, "
@@ -52,6 +72,9 @@ SCHEMA = Schema("hand_sim", [
               "counted", "s", 0.0, 10.0, open_low=True, dynamic=True),
     Parameter("resend_s", 0.02, "re-send the current state this often while its command is missing "
               "(< tick_timeout_s)", "s", 0.0, 10.0, open_low=True, dynamic=True),
+    Parameter("controller_lost_s", 1.0, "no effort command at all this long (wall time) during an episode -> "
+              "the episode ends as controller_lost (> tick_timeout_s)", "s", 0.0, limits.MAX_WAIT_S, open_low=True,
+              dynamic=True),
     *REALTIME,
     Parameter("spin_s", SPIN_S, "busy-poll this long for a command before blocking (0: block at once)",
               "s", 0.0, 0.01, dynamic=True),
@@ -61,7 +84,8 @@ SCHEMA = Schema("hand_sim", [
               "on every scene and controller phase change; 0 = no markers)", "Hz", 0.0, 1000.0, dynamic=True),
     Parameter("camera_width", 640, "camera image width", "px", 16, 4096, dynamic=True),
     Parameter("camera_height", 480, "camera image height", "px", 16, 4096, dynamic=True),
-    Parameter("snapshot_dir", "", "folder for a PNG of every final grasp, <plan_id>.png ('' = none)",
+    Parameter("snapshot_dir", "", "existing writable folder for a PNG of every final grasp, <plan_id>.png "
+              "('' = none)",
               dynamic=True),
     Parameter("variant", "primitive", "object models of the initial scene", choices=VARIANTS),
     Parameter("object_names", list(OBJECTS), "objects of the initial scene", choices=OBJECTS),

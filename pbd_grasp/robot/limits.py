@@ -89,6 +89,24 @@ def stamp_parts(sec: int, nanosec: int) -> str:
     return ""
 
 
+# Strings of messages, requests and parameters: a 1 MB id carried on every 1 kHz message turned a force
+# closure into a failure and cost ~600 MB per node. Ids (plan ids, names of objects, grasps, joints,
+# topics) fit in MAX_ID_CHARS, a path in MAX_PATH_CHARS (PATH_MAX).
+MAX_ID_CHARS = 256
+MAX_PATH_CHARS = 4096
+
+
+def text(name: str, value: str, max_chars: int = MAX_ID_CHARS) -> str:
+    """`value` if it is a str of at most `max_chars` characters without NUL, else ValueError naming `name`."""
+    if not isinstance(value, str):
+        raise ValueError(f"{name} must be a string, got {type(value).__name__}")
+    if len(value) > max_chars:
+        raise ValueError(f"{name} has {len(value)} characters, more than the {max_chars} allowed")
+    if "\0" in value:
+        raise ValueError(f"{name} contains a NUL character")
+    return value
+
+
 _NOT_FILE_SAFE = re.compile(r"[^A-Za-z0-9._-]")
 MAX_FILE_STEM = 120  # characters of a file name made from an id (a file system allows 255 bytes)
 

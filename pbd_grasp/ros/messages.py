@@ -18,6 +18,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from pbd_grasp.learning.controller_episodes import ControllerReport
 from pbd_grasp.learning.sim_episodes import EpisodeResult
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import POWER, TICK_NS, Approach, ObjectPlacement, TablePose, set_stamp
 
 HARDWARE_ID = "barrett_hand_sim"  # /diagnostics hardware_id of the cell's hand
@@ -80,8 +81,12 @@ def plan_from_msg(msg: GraspPlan) -> PlannedGrasp:
     for. Empty strategy = power, duration 0 = DEFAULT_DURATION_S, gains all 0 = the controller's
     configured ones, force_setpoint 0 = the controller's default.
 
-    Raises ValueError naming the bad field.
+    Raises ValueError naming the bad field (every string at most limits.MAX_ID_CHARS: a plan id is carried
+    on every 1 kHz message of its episode).
     """
+    for field in ("plan_id", "object_name", "object_variant", "human_grasp", "barrett_grasp", "approach_source",
+                  "strategy"):
+        limits.text(f"plan field {field}", getattr(msg, field))
     if len(msg.preshape) != 4 or len(msg.gains) != 4:
         raise ValueError(f"plan '{msg.plan_id}': preshape and gains need 4 values each (spread, f1, f2, f3), "
                          f"got {len(msg.preshape)} and {len(msg.gains)}")

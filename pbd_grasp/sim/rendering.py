@@ -5,6 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from pbd_grasp.infra import safefile
+
 
 class Rendering:
     """Images and camera models of HandSimulator's current state."""
@@ -53,5 +55,7 @@ class Rendering:
         """Write `snapshot` as a PNG file."""
         import cv2
 
-        if not cv2.imwrite(str(path), cv2.cvtColor(self.snapshot(width, height), cv2.COLOR_RGB2BGR)):
-            raise OSError(f"could not write {path}")
+        ok, png = cv2.imencode(".png", cv2.cvtColor(self.snapshot(width, height), cv2.COLOR_RGB2BGR))
+        if not ok:
+            raise OSError(f"could not encode the snapshot for {path}")
+        safefile.write(path, png.tobytes())  # never through a link planted at the name

@@ -34,7 +34,8 @@ from pbd_grasp.vocabulary import BARRETT_GRASPS, HAND_DOF_NAMES, OBJECTS, OUTCOM
 SEED = fuzz_seed(12)
 SCENE = (("orange", (0.0, 0.0, 0.0)), ("mug", (0.1, 0.05, 0.0)))
 PARAMS = {"camera_rate_hz": 0.0, "object_names": [n for n, _ in SCENE],
-          "object_poses": [v for _, p in SCENE for v in p], "tick_timeout_s": 5.0, "start_timeout_s": 2.0}
+          "object_poses": [v for _, p in SCENE for v in p], "tick_timeout_s": 5.0, "start_timeout_s": 2.0,
+          "controller_lost_s": 30.0}
 SERVICES = ["/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/place_hand", "/hand_sim/execute_grasp"]
 COUNTS = {"reset_scene": 110, "move_object": 110, "place_hand": 130, "execute_grasp": 130, "effort_command": 250}
 CLOSE = [0.0, 0.2, 0.2, 0.2]  # spread, f1, f2, f3 torques [N m]

@@ -10,9 +10,10 @@ from sensor_msgs.msg import JointState
 
 from pbd_grasp.ros.lockstep_io import FastLane
 from pbd_grasp.ros.qos import EVENTS, LATCHED, LOCKSTEP
+from pbd_grasp.vocabulary import CONTROLLER_LOST
 
 PARAMS = {"camera_rate_hz": 0.0, "object_names": ["orange"], "object_poses": [0.0, 0.0, 0.0],
-          "tick_timeout_s": 5.0}  # long: this test answers every tick itself
+          "tick_timeout_s": 5.0, "controller_lost_s": 30.0}  # long: this test answers every tick itself
 SERVICES = ["/hand_sim/execute_grasp", "/hand_sim/reset_scene"]
 CLOSE = [0.0, 0.2, 0.2, 0.2]  # spread, f1, f2, f3 torques [N m]
 
@@ -150,6 +151,22 @@ def test_a_lost_command_costs_re_sends_then_one_counted_timeout(launch_node, ctl
     assert ctl.tactile_wall_s[first_11] - ctl.tactile_wall_s[first_10] >= 0.4
     assert sorted(set(seen)) == list(range(ticks))
     assert ctl.results[-1].timeouts == 1 and ctl.results[-1].sim_time == pytest.approx(ticks * 0.001)
+
+
+def test_a_controller_that_stops_answering_ends_the_episode_as_controller_lost(launch_node, ctl):
+    """Not stepped on its last command until the plan's duration (a dead remote controller made `grasp`
+    report force closure 113 s later from its stale status): ended controller_lost_s after its last command."""
+    sim = launch_node("hand_sim", dict(PARAMS, tick_timeout_s=0.05, controller_lost_s=0.5), services=SERVICES)
+    ctl.start(20_000)  # 20 s of simulated time
+    for tick in range(20):
+        ctl.await_tick(tick)
+        ctl.command(tick)
+    stopped = time.monotonic()
+    ctl.spin_until(lambda: ctl.results, 10.0)
+    result = ctl.results[-1]
+    assert result.outcome == CONTROLLER_LOST and "controller lost" in result.message, result.message
+    assert time.monotonic() - stopped < 3.0 and result.sim_time < 1.0 and 0 < result.timeouts <= 10
+    assert sim.alive
 
 
 def test_realtime_releases_tick_k_no_earlier_than_k_ms_after_the_first_command(launch_node, ctl):

@@ -2,6 +2,7 @@
 with it, `ros2 param describe` showing unit and range, `ros2 param set` telling the truth (checked
 through rclpy's parameter services, as ros2cli calls them), bad start values refused naming them."""
 import math
+import os
 import time
 
 import pytest
@@ -65,6 +66,12 @@ def test_describe_shows_unit_and_range_and_set_takes_effect_or_refuses_with_the_
     assert not refused.successful and "shorter than tick_timeout_s" in refused.reason
     read_only = set_("variant", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="detailed"))
     assert not read_only.successful
+    # A value that would fail later is refused in the set answer (an unwritable snapshot_dir ended the node
+    # with a traceback after it was accepted), and a remote set makes no folder on hand_sim's host.
+    for folder in ("/proc/pbd_grasp_no_such", "/tmp/pbd_grasp_new_" + str(time.monotonic_ns()), "x" * 5000):
+        refused = set_("snapshot_dir", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=folder))
+        assert not refused.successful and "snapshot_dir" in refused.reason, refused.reason
+        assert not os.path.exists(folder)
     got = graph.call(GetParameters, "/hand_sim/get_parameters",
                      GetParameters.Request(names=["tick_timeout_s", "camera_rate_hz", "variant"]), 10.0).values
     assert (got[0].double_value, got[1].double_value, got[2].string_value) == (0.05, 8.0, "primitive")
@@ -75,7 +82,7 @@ def test_describe_shows_unit_and_range_and_set_takes_effect_or_refuses_with_the_
     ("hand_sim", {"tick_timeout_s": 1}, "parameter 'tick_timeout_s' is a double: write 1.0, got the integer 1"),
     ("hand_sim", {"camera_width": -640}, "parameter 'camera_width' must be >= 16, got -640"),
     ("hand_sim", {"reach_m": -1.0}, "parameter 'reach_m' must be > 0, got -1"),
-    ("hand_sim", {"snapshot_dir": "/proc/no/such"}, "parameter 'snapshot_dir' '/proc/no/such' is not a writable"),
+    ("hand_sim", {"snapshot_dir": "/proc/no/such"}, "'snapshot_dir' '/proc/no/such' is not an existing folder"),
     ("hybrid_controller", {"episode_log_max_s": -1.0}, "parameter 'episode_log_max_s' must be > 0, got -1"),
     ("grasp_classifier", {"max_wrist_age_s": -1.0}, "parameter 'max_wrist_age_s' must be > 0, got -1"),
     ("recorder", {"flush_s": -1.0}, "parameter 'flush_s' must be > 0, got -1"),

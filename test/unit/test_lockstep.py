@@ -22,7 +22,8 @@ class Clock:
 def shipped() -> ls.PacerSettings:
     """The protocol times of config/hand_sim.yaml."""
     p = SCHEMA.load()
-    return ls.PacerSettings(p["start_timeout_s"], p["tick_timeout_s"], p["resend_s"], p["realtime"])
+    return ls.PacerSettings(p["start_timeout_s"], p["tick_timeout_s"], p["resend_s"], p["realtime"],
+                            p["controller_lost_s"])
 
 
 def started(settings=None, n_ticks=100):
@@ -42,7 +43,7 @@ def polls(pacer, clock, seconds, step=0.001):
         action = pacer.poll()
         if action != ls.NOTHING:
             out.append((round(clock.t - 100.0, 3), action))
-        if action in (ls.TIMEOUT, ls.START_TIMEOUT):
+        if action in (ls.TIMEOUT, ls.START_TIMEOUT, ls.LOST):
             break
     return out
 
@@ -73,6 +74,26 @@ def test_no_first_command_ends_the_episode_and_a_resend_must_come_before_the_tim
     assert actions[-1][1] == ls.START_TIMEOUT and actions.count((actions[0][0], ls.RESEND)) == 1
     with pytest.raises(ValueError, match="resend_s .* must be shorter than tick_timeout_s"):
         ls.PacerSettings(tick_timeout_s=0.05, resend_s=0.05)
+
+
+def test_a_controller_that_stops_answering_is_lost_after_controller_lost_s_not_stepped_on_forever():
+    """The controller SIGKILLed mid-episode: hand_sim stepped on its last command every tick_timeout_s and
+    reported the dead controller's grasp 113 s later; now the episode ends controller_lost_s after the last
+    command."""
+    pacer, clock = started()
+    for tick in range(3):
+        assert pacer.command(tick) and pacer.stepped() == ls.PUBLISH
+        pacer.sent()
+    actions = []
+    while not actions or actions[-1][1] == ls.TIMEOUT:  # the node steps on the last command, sends the next state
+        actions += polls(pacer, clock, 2.0)
+        if actions[-1][1] == ls.TIMEOUT:
+            assert pacer.stepped() == ls.PUBLISH
+            pacer.sent()
+    assert actions[-1][1] == ls.LOST and actions[-1][0] == pytest.approx(1.0, abs=0.002)
+    assert pacer.timeouts == 19, "tick_timeout_s = 0.05: 19 ticks stepped on the last command, then lost"
+    with pytest.raises(ValueError, match="controller_lost_s .* must be longer than tick_timeout_s"):
+        ls.PacerSettings(tick_timeout_s=0.05, controller_lost_s=0.05)
 
 
 def test_stale_foreign_and_future_commands_are_counted_not_stepped():
