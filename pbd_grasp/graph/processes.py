@@ -8,6 +8,7 @@ node processes a ROS domain of their own on this machine, `shared_domain` one th
 """
 from __future__ import annotations
 
+import json
 import os
 import random
 import shutil
@@ -44,8 +45,17 @@ def find_executable(node: str) -> str:
     raise FileNotFoundError(f"no executable for node '{node}' on PATH; run `make setup` and `. ./env.sh`")
 
 
+def _yaml_string(value: str) -> str:
+    """`value` as one double-quoted YAML scalar (a JSON string is one; non-ASCII characters as they are)."""
+    return json.dumps(value, ensure_ascii=False)
+
+
 def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None) -> list[str]:
-    """`--ros-args` for a node: its config YAML (when present) then `-p name:=value` overrides."""
+    """`--ros-args` for a node: its config YAML (when present) then `-p name:=value` overrides.
+
+    rcl parses each value as YAML: strings (a user's path) go as double-quoted YAML scalars (JSON's
+    escapes), so no character changes their meaning (` #` began a comment, `: ` a mapping, a newline or a
+    quote broke the parse, digits became a number)."""
     args = ["--ros-args"]
     file = Path(params_file) if params_file else config_path(node)
     if file.is_file():
@@ -54,9 +64,9 @@ def ros_arguments(node: str, params: dict | None = None, params_file: str | Path
         if isinstance(value, bool):
             text = "true" if value else "false"
         elif isinstance(value, (list, tuple)):
-            text = "[" + ",".join(repr(v) if isinstance(v, str) else str(v) for v in value) + "]"
-        elif value == "":
-            text = "''"  # rcl needs an explicit empty YAML string
+            text = "[" + ",".join(_yaml_string(v) if isinstance(v, str) else str(v) for v in value) + "]"
+        elif isinstance(value, str):
+            text = _yaml_string(value)
         else:
             text = str(value)
         args += ["-p", f"{key}:={text}"]

@@ -83,6 +83,7 @@ class SimEpisodes:
         self._torque = np.zeros(4)
         self._wall = 0.0  # time.perf_counter() when the episode was accepted [s]
         self._phase = ""  # the controller's last reported phase of this episode
+        self.answer = ""  # the running episode's first answer (a re-sent request gets it again)
         self._send_state, self._resend, self._rejected = send_state, resend, rejected
         self._stepped, self._finished, self._snapshot = stepped, finished, snapshot
 
@@ -100,7 +101,10 @@ class SimEpisodes:
         return f"scene {self.sim.names}, target {self.sim.target}"
 
     def move_object(self, name: str, pose) -> None:
-        """Move one object of the scene; ValueError naming what is wrong."""
+        """Move one object of the scene; ValueError naming what is wrong (refused while an episode runs: the
+        grasp would be evaluated on a scene it was not planned for, and nothing would say so)."""
+        if self.running:
+            raise ValueError(f"episode '{self.plan_id}' is running: the scene changes after it (ResetScene ends it)")
         moved = [ObjectPlacement(o.name, pose if o.name == name else o.pose) for o in self.objects]
         if name not in self.sim.names:
             raise ValueError(f"object {name!r} is not in the scene {list(self.sim.names)}")
@@ -120,6 +124,12 @@ class SimEpisodes:
     def check_idle(self) -> None:
         if self.running:
             raise ValueError(f"episode '{self.plan_id}' is still running")
+
+    def first_answer(self, plan_id: str) -> str | None:
+        """The answer given to `plan_id` when it is the running episode's: a request re-sent by a client
+        whose answer was late or lost is answered as the first one was (accepted), never refused as busy
+        while its own grasp runs. None for any other plan (it is checked as a new request)."""
+        return self.answer if self.running and plan_id == self.plan_id else None
 
     def prepare(self, plan_id: str, plan: PlannedGrasp, variant: str) -> str:
         """Reset the scene for `plan` and place the hand on its approach; the episode runs from here.

@@ -121,6 +121,10 @@ class HandSimNode(CellNode):
 
     def _execute_grasp(self, req, res):
         plan_msg = req.plan
+        first = self.cell.first_answer(plan_msg.plan_id)
+        if first is not None:  # the same request again (the client's re-send): the same answer
+            res.accepted, res.message = True, first
+            return res
         self.cell.check_idle()
         plan = plan_from_msg(plan_msg)
         variant = plan_msg.object_variant or self.sim.variant
@@ -137,7 +141,7 @@ class HandSimNode(CellNode):
         self.feed.clock.restart(self.sim.tick)
         self.episode_pub.publish(plan_msg)
         self.cell.send_current()
-        res.message = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
+        res.message = self.cell.answer = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
         self.get_logger().info(res.message)
         return res
 

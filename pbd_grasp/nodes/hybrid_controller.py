@@ -67,7 +67,7 @@ class HybridControllerNode(CellNode):
             text = self.loop.begin(plan.plan_id, plan_from_msg(plan), plan.duration, p["default_force_setpoint_n"],
                                    log_max_ticks)
         except ValueError as exc:
-            self.get_logger().error(f"plan '{plan.plan_id}' refused: {exc}")
+            self.get_logger().error(f"plan '{plan.plan_id[:80]}' refused: {exc}")
             return
         self.get_logger().info(text)
 

@@ -206,6 +206,51 @@ def load_node_params(node: str, path: str | Path | None = None) -> dict[str, Any
     raise KeyError(f"{file}: no '{node}: ros__parameters:' section")
 
 
+# Parameters every rclpy node has besides its schema's (rclpy's own; qos_overrides.<topic>... of rclcpp's QoS
+# overrides are refused: no node here reads them).
+ROS_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
+
+def check_params_file(path: str | Path, node: str, schema: Schema | None) -> None:
+    """Refuse a node's --params-file that rclpy would read only in part or not at all: not YAML (rcl's
+    parser raised a traceback), a top-level section for another node (rclpy ignores it silently), a
+    section without `ros__parameters`, or names the schema does not have (ignored silently too; not
+    checked without a schema).
+
+    Sections that apply to `node`: `node`, `/node`, `/<namespace>/node` and the wildcards `/**`, `**`.
+
+    Raises:
+        ParameterError: naming the file and what is wrong in it.
+    """
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml.safe_load(stream)
+    except OSError as exc:
+        raise ParameterError(f"--params-file {path}: cannot read it ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        where = getattr(exc, "problem_mark", None)
+        at = f" at line {where.line + 1}, column {where.column + 1}" if where is not None else ""
+        raise ParameterError(f"--params-file {path}: not YAML{at} ({getattr(exc, 'problem', None) or exc})") from None
+    if document is None:
+        return
+    if not isinstance(document, dict):
+        raise ParameterError(f"--params-file {path}: not a mapping of node names to their ros__parameters")
+    other = [key for key in document if not (key in (node, "/**", "**") or str(key).endswith(f"/{node}"))]
+    if other:
+        raise ParameterError(f"--params-file {path}: sections {other} are for other nodes than {node!r} "
+                             f"(rclpy would ignore them)")
+    known = {p.name for p in schema or ()} | set(ROS_PARAMETERS)
+    for key, body in document.items():
+        if not isinstance(body, dict) or set(body) != {"ros__parameters"} or not isinstance(
+                body["ros__parameters"], dict):
+            raise ParameterError(f"--params-file {path}: section {key!r} must hold exactly 'ros__parameters:' "
+                                 "with the parameters under it")
+        unknown = sorted(set(flatten(body["ros__parameters"])) - known)
+        if schema is not None and unknown:
+            raise ParameterError(f"--params-file {path}: {node} has no parameter {', '.join(map(repr, unknown))} "
+                                 f"(section {key!r}; rclpy would ignore it)")
+
+
 def section(values: Mapping[str, Any], prefix: str) -> dict[str, Any]:
     """The values under `prefix.` with the prefix removed ({'a.b': 1}, 'a' -> {'b': 1})."""
     cut = len(prefix) + 1

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 import signal
+import sys
 import time
 
 import rclpy
@@ -19,6 +20,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from pbd_grasp.lane import realtime
+from pbd_grasp.parameters import ParameterError, check_params_file, schema_of
 
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
@@ -169,6 +171,18 @@ def init_ros(args=None) -> StopRequest:
     return StopRequest()
 
 
+def _check_params_files(name: str, argv: list[str]) -> None:
+    """pbd_grasp.parameters.check_params_file for every `--params-file PATH` of the node's ROS arguments
+    (nodes without a schema: the file's syntax and sections only)."""
+    try:
+        schema = schema_of(name)
+    except ValueError:
+        schema = None
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--params-file":
+            check_params_file(argv[i + 1], name, schema)
+
+
 def run_node(node_class: type[CellNode], name: str, args=None, make_spin=None) -> int:
     """Run one node until Ctrl-C, SIGTERM or external shutdown (all normal exits, code 0).
 
@@ -180,6 +194,11 @@ def run_node(node_class: type[CellNode], name: str, args=None, make_spin=None) -
     SingleThreadedExecutor (EventsExecutor.spin of rclpy 7.1 ignores signals); `make_spin(node,
     executor) -> spin` gives a node its own loop body (the 1 kHz nodes' fast lane).
     """
+    try:
+        _check_params_files(name, sys.argv[1:] if args is None else list(args))
+    except ParameterError as exc:  # before rclpy reads the file: it ignores what it does not know
+        print(f"[FATAL] [{name}]: cannot start: {exc}", file=sys.stderr, flush=True)
+        return 2
     stop = init_ros(args)
     node = None
     try:

@@ -108,7 +108,12 @@ def place_expect(req) -> str:
 
 def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE), variant_read: bool = True) -> str:
     """OK for a GraspPlan hand_sim can execute (pbd_grasp.robot.limits), else BAD; header, ids, human_grasp,
-    approach_source and expected_quality are information only (and object_variant unless read)."""
+    approach_source and expected_quality are information only (and object_variant unless read), but every
+    string is bounded (limits.MAX_ID_CHARS: a plan id rides on every 1 kHz message)."""
+    strings = (plan.plan_id, plan.object_name, plan.object_variant, plan.human_grasp, plan.barrett_grasp,
+               plan.approach_source, plan.strategy)
+    if any(len(s) > limits.MAX_ID_CHARS for s in strings):
+        return BAD
     if plan.object_name not in OBJECTS or plan.object_name not in scene_names:
         return BAD
     if plan.barrett_grasp not in BARRETT_GRASPS or (plan.strategy and plan.strategy not in STRATEGIES):
@@ -154,6 +159,7 @@ def _diagnostics(msgs) -> dict | None:
 
 
 def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
+    (tmp_path / "snapshots").mkdir()  # snapshot_dir: an existing folder (hand_sim creates none)
     process = launch_node("hand_sim", dict(PARAMS, snapshot_dir=str(tmp_path / "snapshots")), services=SERVICES)
     tally = Tally("hand_sim", tmp_path, SEED)
     results = graph.collect(GraspResult, "/grasp/result", EVENTS)

@@ -215,8 +215,16 @@ def test_fuzz_hybrid_controller(launch_node, launcher, graph, tmp_path):
         tally.record("episode", accepted, verdict, mutant)
 
     # ---- plan ids as file names: each episode's log is <episode_log_dir>/<plan_id>.npz; an id must
-    # not put it anywhere else (../, an absolute path) nor stop the node (4 kB, unicode, '').
-    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", "sub/dir", LONG_STRING, UNICODE, ""):
+    # not put it anywhere else (../, an absolute path) nor stop the node (unicode, ''); one over
+    # limits.MAX_ID_CHARS (4 kB: it would ride on every 1 kHz message) is refused naming the bound.
+    peer.plan_pub.publish(_plan(LONG_STRING))
+    try:
+        poll_until(graph, lambda: f"more than the {limits.MAX_ID_CHARS} allowed" in watch.poll()[-20000:], 5.0,
+                   "the long plan id refused")
+        tally.record("episode", False, BAD, None)
+    except GraphTimeout:
+        tally.fail("episode", "a 4 kB plan id was not refused naming the bound")
+    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", "sub/dir", UNICODE, ""):
         n_logged = watch.poll().count("episode log")
         start_episode(graph, peer, process, plan_id) if plan_id else peer.plan_pub.publish(_plan(""))
         results.publish(GraspResult(plan_id=plan_id))

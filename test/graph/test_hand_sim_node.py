@@ -4,7 +4,7 @@ import time
 
 import pytest
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
-from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
+from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
@@ -71,7 +71,7 @@ class Controller:
 
     def start(self, ticks):
         """Ask hand_sim for an orange episode of `ticks` ticks; wait for its tick-0 state."""
-        # Not re-sent: a second request would be refused while the first episode runs.
+        # One attempt: a re-send would get the same answer (the running episode is this plan's).
         answer = self.call(ExecuteGrasp, "/hand_sim/execute_grasp",
                            ExecuteGrasp.Request(plan=orange_plan(ticks)), attempts=1)
         assert answer is None or answer.accepted, answer.message
@@ -167,6 +167,24 @@ def test_a_controller_that_stops_answering_ends_the_episode_as_controller_lost(l
     assert result.outcome == CONTROLLER_LOST and "controller lost" in result.message, result.message
     assert time.monotonic() - stopped < 3.0 and result.sim_time < 1.0 and 0 < result.timeouts <= 10
     assert sim.alive
+
+
+def test_a_re_sent_request_gets_the_first_answer_and_the_scene_cannot_change_under_a_running_episode(
+        launch_node, ctl):
+    """The graph client re-sends a request after 3 s: a second request to a hand_sim that was only slow
+    returned 'still running', and the CLI said 'refused' while the grasp ran to force closure."""
+    launch_node("hand_sim", PARAMS, services=SERVICES + ["/hand_sim/move_object"])
+    ctl.start(500)
+    again = ctl.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=orange_plan(500)))
+    assert again.accepted and again.message == "episode 'p1' started: 500 ticks", again.message
+    other = orange_plan(500)
+    other.plan_id = "p2"
+    busy = ctl.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=other))
+    assert not busy.accepted and "'p1' is still running" in busy.message
+    moved = ctl.call(MoveObject, "/hand_sim/move_object", MoveObject.Request(object_name="orange",
+                                                                             pose=TablePose(x=0.1, y=0.0, phi=0.0)))
+    assert not moved.success and "'p1' is running" in moved.message
+    assert len(ctl.episodes) == 1 and not ctl.results, "one episode, still running"
 
 
 def test_realtime_releases_tick_k_no_earlier_than_k_ms_after_the_first_command(launch_node, ctl):
