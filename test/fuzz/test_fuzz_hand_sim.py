@@ -264,11 +264,16 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
         graph.spin_until(step, 30.0, f"the result of episode {plan_id[:40]!r}")
         return next(r for r in results[n_before:] if r.plan_id == plan_id)
 
-    # Plan ids become snapshot file names: none may land outside snapshot_dir (../, an absolute path)
-    # or stop the node (4 kB).
-    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", LONG_STRING):
+    # Plan ids become snapshot file names: none may land outside snapshot_dir (../, an absolute path);
+    # one over limits.MAX_ID_CHARS (4 kB) is refused naming the bound, the node lives on.
+    for plan_id in ("../escape", f"{tmp_path}/absolute_escape"):
         episode(plan_id, 5)
         tally.record("execute_grasp", True, ANY, None)
+    answer = call(graph, tally, ExecuteGrasp, "/hand_sim/execute_grasp",
+                  ExecuteGrasp.Request(plan=orange_plan(LONG_STRING, 5)))
+    if answer is None or answer.accepted or f"more than the {limits.MAX_ID_CHARS} allowed" not in answer.message:
+        tally.fail("execute_grasp", "a 4 kB plan id was not refused naming the bound", detail=str(answer)[:200])
+    tally.record("execute_grasp", False, BAD, None)
     strays = [p for p in tmp_path.rglob("*.png") if tmp_path / "snapshots" not in p.parents]
     if strays:
         tally.fail("execute_grasp", "a snapshot was written outside snapshot_dir", detail=str(strays))

@@ -122,3 +122,13 @@ def test_a_database_path_that_is_a_link_is_refused(tmp_path, dangling):
     assert target.exists() != dangling, "nothing was created at the link's target"
     code, out = cli("learn", "--object", "rice_box", "--grasp", "wrap", "--db", str(link))
     assert code == 2 and "symbolic link" in out
+
+
+def test_every_shipped_node_config_passes_the_params_file_check():
+    """The launcher hands config/<node>.yaml to every node: the check must accept each as shipped."""
+    from pbd_grasp.infra.resources import config_path
+    from pbd_grasp.parameters import check_params_file, schema_of
+
+    for node in ("foxglove_bridge", "glove", "grasp_classifier", "grasp_mapper", "hand_sim", "hybrid_controller",
+                 "object_recognizer", "player", "recorder"):
+        check_params_file(config_path(node), node, schema_of(node))
