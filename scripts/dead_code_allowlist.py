@@ -6,7 +6,7 @@ _.recognized_object
 _.true_to_pose
 _.recognized_grasp
 _.grasp_confidence
-# pbd_grasp.grasp_recognition.segmentation.Demonstration: a record of the demonstration's span [s]
+# pbd_grasp.grasp_recognition.segmentation.Segment: a record of the demonstration's span [s]
 _.end_s
 # pbd_grasp.bag.salvage: MCAP Statistics and ChunkIndex fields, written into the rebuilt summary
 _.schema_count
@@ -24,3 +24,5 @@ _.on_unsubscribe
 _.cone
 _.impratio
 _.pytest_collection_modifyitems
+# Fields of service responses and messages a node fills for its peers (PlaceHand.Response.hand_pose)
+_.hand_pose
