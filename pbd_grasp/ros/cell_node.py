@@ -21,6 +21,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from pbd_grasp.lane import realtime
 from pbd_grasp.parameters import ParameterError, check_params_file, schema_of
+from pbd_grasp.ros import rcl
 
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
@@ -52,6 +53,8 @@ class CellNode(Node):
     def __init__(self, *args, **kwargs):
         self._counted: list[CountingPublisher] = []
         super().__init__(*args, **kwargs)
+        clock_log = RateLimitedLog(self.get_logger())
+        rcl.guard_clock(self, lambda reason: clock_log.error(f"dropped: {reason}"))
 
     def create_publisher(self, *args, **kwargs) -> CountingPublisher:
         counted = CountingPublisher(super().create_publisher(*args, **kwargs))

@@ -71,3 +71,24 @@ def parameter_override(node, name: str):
     """The value a parameter file or `-p name:=value` gives parameter `name` of `node` (None if none)."""
     override = node._parameter_overrides.get(name)
     return None if override is None else override.value
+
+
+def guard_clock(node, dropped) -> None:
+    """Drop /clock samples that are no time (a negative `sec`, or `nanosec` >= 1e9) before rclpy's
+    TimeSource reads them: its callback raised ValueError in the executor and a node with use_sim_time
+    died of one sample. `dropped(reason)` is called for each. Both the subscription made at start
+    (use_sim_time given) and one made later (set at run time) get the guard (`Node._time_source`,
+    `TimeSource.clock_callback`, `_clock_sub`: rclpy 7.1's internals)."""
+    source = node._time_source
+    original = source.clock_callback
+
+    def guarded(msg) -> None:
+        stamp = msg.clock
+        if stamp.sec < 0 or not 0 <= stamp.nanosec < 1_000_000_000:
+            dropped(f"/clock sample {stamp.sec} s {stamp.nanosec} ns is no time (negative or malformed)")
+            return
+        original(msg)
+
+    source.clock_callback = guarded
+    if source._clock_sub is not None:
+        source._clock_sub.callback = guarded

@@ -1,11 +1,15 @@
-"""Edges of a node process that are no message: the user's paths reach the node unchanged whatever their
-characters, and a --params-file the node would read only in part (bad YAML, another node's section, unknown
-names) ends it with exit 2 naming what is wrong, before rclpy ignores it."""
+"""Edges of a node process besides its messages: the user's paths reach the node unchanged whatever their
+characters, a /clock that goes negative or back never kills it, and a --params-file the node would read
+only in part (bad YAML, another node's section, unknown names) ends it with exit 2 naming what is wrong,
+before rclpy ignores it."""
 import os
 import signal
 import time
 
 import pytest
+from builtin_interfaces.msg import Time
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
 from pbd_grasp.bag import BagReader
 
@@ -41,3 +45,17 @@ def test_a_params_file_the_node_would_read_in_part_ends_it_with_exit_2(tmp_path,
     assert node.popen.wait(60) == 2, node.tail()
     tail = node.tail()
     assert message in tail and str(params) in tail and "Traceback" not in tail, tail
+
+
+def test_a_clock_that_goes_negative_or_jumps_back_never_kills_a_node(launch_node, graph):
+    """rclpy's TimeSource raised on a negative /clock inside the executor: a node with use_sim_time died."""
+    node = launch_node("grasp_classifier", {"use_sim_time": True}, topics=["/grasp/human"])
+    clock = graph.node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    graph.wait_for_subscribers({"/clock": 1}, 20.0)
+    for sec in (100, -5, 50, -2**31, 7, 200):  # negative, backward, forward
+        for _ in range(20):
+            clock.publish(Clock(clock=Time(sec=sec, nanosec=0)))
+            graph.spin_for(0.01)
+    graph.spin_for(1.0)
+    assert node.alive, node.tail()
+    assert "dropped: /clock sample -5 s 0 ns is no time" in node.tail(50)
