@@ -23,6 +23,7 @@ from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.infra import procfs
+from pbd_grasp.vocabulary import FORCE_CLOSURE
 
 HANG_S = 120.0  # the command must exit this soon after a kill [s]
 ORPHAN_S = 20.0  # its nodes must be gone this soon after it exited [s]
@@ -67,7 +68,7 @@ def _success(code: int | None, stdout: str) -> bool:
             summary = json.loads(line)
         except ValueError:
             continue
-        if isinstance(summary, dict) and (summary.get("success") or summary.get("outcome") == "force_closure"):
+        if isinstance(summary, dict) and (summary.get("success") or summary.get("outcome") == FORCE_CLOSURE):
             return True
     return False
 
