@@ -25,11 +25,12 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from pbd_grasp.graph.processes import ProcessWatch, private_domain, shared_domain
+from pbd_grasp.graph.processes import ProcessWatch, RemoteNodeLost, private_domain, shared_domain
 from pbd_grasp.robot import limits
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
 RETRY_S = 3.0  # a service request unanswered this long is sent again [s]
+REMOTE_CHECK_S = 0.5  # the graph is looked at for the watched remote nodes this often while waiting [s]
 RECORDER_NODES = ("recorder", "rosbag2_recorder")  # node names of recorders (this project's, ros2 bag's)
 # How long a command looks for another cell's nodes before it starts its own [s]: on localhost a node
 # is seen within ~0.2 s on a quiet machine; this leaves room for a busy one.
@@ -61,6 +62,8 @@ class GraphClient:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._clients: dict[str, object] = {}
+        self.remote: frozenset[str] = frozenset()  # nodes on other hosts the command relies on (watch_remote)
+        self._remote_checked = 0.0
 
     def close(self) -> None:
         """Destroy the node and shut the context down (idempotent)."""
@@ -84,10 +87,24 @@ class GraphClient:
         while not done():
             if self.watch is not None:
                 self.watch.check()
+            if self.remote and time.monotonic() - self._remote_checked >= REMOTE_CHECK_S:
+                self._check_remote()
             left = deadline - time.monotonic()
             if left <= 0.0:
                 raise GraphTimeout(f"{what}: nothing within {timeout_s:g} s")
             self.executor.spin_once(timeout_sec=min(POLL_S, left))
+
+    def watch_remote(self, names: Iterable[str]) -> None:
+        """From now on every wait raises RemoteNodeLost (a NodeDied) when one of `names`, nodes on other
+        hosts that are on the graph now, leaves it: a command never waits out its timeout, or reports a
+        result, on a node that died elsewhere."""
+        self.remote = frozenset(names)
+
+    def _check_remote(self) -> None:
+        self._remote_checked = time.monotonic()
+        gone = sorted(self.remote - {n for n, _ in self.node.get_node_names_and_namespaces()})
+        if gone:
+            raise RemoteNodeLost(gone[0], self.context.get_domain_id())
 
     def spin_for(self, seconds: float) -> None:
         """Serve callbacks for `seconds` [s] (a watched process dying still raises)."""

@@ -301,6 +301,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         if opts.remote:
             opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
             cell.client.wait_for_nodes(opts.remote, up_s)
+            cell.client.watch_remote(opts.remote)
         cell.client.wait_for_services(SERVICES, up_s)
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS

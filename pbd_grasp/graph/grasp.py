@@ -99,6 +99,7 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
     client.wait_for_nodes(NODES, START_S)
+    client.watch_remote(waiting)
     client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
     client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
     client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)

@@ -31,6 +31,16 @@ class NodeDied(RuntimeError):
         super().__init__(f"node '{name}' {state}; its last log lines:\n{last_lines}")
 
 
+class RemoteNodeLost(NodeDied):
+    """A node on another host that the command relies on left the ROS graph (its process ended, or its
+    host is unreachable for its discovery lease)."""
+
+    def __init__(self, name: str, domain_id: int):
+        self.name, self.returncode, self.last_lines = name, None, ""
+        RuntimeError.__init__(self, f"node '{name}' (on another host) left the ROS graph of ROS_DOMAIN_ID="
+                                    f"{domain_id}: it ended or its host is unreachable")
+
+
 # The prefix that ends a started process with SIGTERM when its launcher dies ([] without setpriv).
 PARENT_DEATH_SIGNAL = ["setpriv", "--pdeathsig", "TERM"] if shutil.which("setpriv") else []
 

@@ -176,3 +176,24 @@ def test_a_grasp_that_times_out_stops_its_nodes(tmp_path, ros_env):
     assert grasp.finish() == 2
     assert "grasp result from hand_sim: nothing within 2 s" in grasp.text("err")
     assert_all_stopped(nodes)
+
+
+def test_a_remote_node_that_dies_ends_the_grasp_naming_it(tmp_path, ros_env):
+    """hand_sim on "another host" (a `pbd-grasp nodes robot` process on the same domain) SIGKILLed into the
+    episode: `grasp --remote robot` stops within its discovery lease naming the node, not after its 300-s
+    timeout."""
+    remote = Command("nodes", "robot", "--logs", str(tmp_path / "remote"))
+    try:
+        remote.wait_for_line("nodes: hand_sim, hybrid_controller up")
+        grasp = Command("grasp", "--remote", "robot", "--duration", "120")
+        grasp.wait_for_line("grasp: started")
+        time.sleep(3.0)  # into the episode
+        sim = next(pid for pid, cmd in children(remote.process.pid).items() if "hand_sim" in cmd)
+        killed_at = time.monotonic()
+        os.kill(sim, signal.SIGKILL)
+        assert grasp.finish(90) == 3, grasp.text()
+        assert "(on another host) left the ROS graph" in grasp.text("err") and "Traceback" not in grasp.text()
+        assert time.monotonic() - killed_at < 45.0
+    finally:
+        remote.process.send_signal(signal.SIGINT)
+        remote.finish(60)
