@@ -38,7 +38,8 @@ setup(
     ]
     + share_tree("models")
     + share_tree("config")
-    + share_tree("bags"),
+    + share_tree("bags")
+    + [("share/" + PACKAGE + "/docs", ["docs/contracts.md"])],  # the nodes' contracts (--external reads them)
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="pbd_grasp developers",
