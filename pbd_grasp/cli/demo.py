@@ -7,12 +7,14 @@ from dataclasses import asdict
 from pathlib import Path
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES
-from pbd_grasp.graph.processes import CELL_NODES, SIDES, expand_nodes
+from pbd_grasp.graph.roles import ROLES, parse_roles
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
 
-# What may run on another host: any node but the recorder (the demo reads its bag), or a side.
-REMOTE_CHOICES = tuple(n for n in CELL_NODES if n != "recorder") + tuple(SIDES)
+EXTERNAL_HELP = ("roles (the cell's node names: {roles}; or a side: robot, teacher) filled by nodes not started "
+                 "here: your own node, or the cell's run elsewhere (`pbd-grasp nodes`, same ROS_DOMAIN_ID); "
+                 "waits for the topics and services of the role's contract (docs/contracts.md), any node name")
+REMOTE_HELP = "the old name of --external (accepted, warned about): NODE ... waited for by contract"
 
 
 def register(subparsers) -> None:
@@ -32,10 +34,9 @@ def register(subparsers) -> None:
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop to the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run the 1 kHz loop as fast as it goes (default)")
-    parser.add_argument("--remote", nargs="+", choices=REMOTE_CHOICES, default=(), metavar="NODE",
-                        help="nodes (or a side: robot = hand_sim hybrid_controller, teacher = glove grasp_classifier "
-                             "object_recognizer grasp_mapper) that run on another host, started there with "
-                             "`pbd-grasp nodes` on the same ROS_DOMAIN_ID: waited for instead of started")
+    parser.add_argument("--external", action="append", default=[], metavar="ROLE[,ROLE]",
+                        help=EXTERNAL_HELP.format(roles=", ".join(ROLES)))
+    parser.add_argument("--remote", nargs="+", default=[], metavar="NODE", help=REMOTE_HELP)
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
@@ -44,11 +45,19 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run, check=check)
 
 
+def external_roles(args, verb: str, allowed=ROLES) -> tuple[str, ...]:
+    """The roles of --external and of the old --remote (warned about on stderr), sides expanded."""
+    if args.remote:
+        print(f"pbd-grasp {verb}: warning: --remote is now --external (it waits for the roles' contracts, "
+              f"docs/contracts.md, not for nodes of those names)", file=sys.stderr)
+    return parse_roles([*args.external, *args.remote], allowed)
+
+
 def check(args) -> None:
-    """--remote: its sides expanded; hand_sim's pacing is set where it runs."""
-    args.remote = expand_nodes(args.remote)
-    if args.realtime and "hand_sim" in args.remote:
-        raise ValueError("--realtime needs hand_sim here: start the remote one with realtime:=true instead")
+    """--external (and --remote): roles known, sides expanded; hand_sim's pacing is set where it runs."""
+    args.external = external_roles(args, "demo")
+    if args.realtime and "hand_sim" in args.external:
+        raise ValueError("--realtime needs hand_sim here: start the external one with realtime:=true instead")
 
 
 def run(args) -> int:
@@ -63,7 +72,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, remote=args.remote)
+                       bridge=args.bridge, external=args.external)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

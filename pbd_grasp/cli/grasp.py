@@ -14,8 +14,11 @@ import json
 import math
 import os
 import sys
+import tempfile
 from dataclasses import replace
+from pathlib import Path
 
+from pbd_grasp.cli.demo import REMOTE_HELP, external_roles
 from pbd_grasp.graph.processes import SIDES
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.robot import limits
@@ -56,20 +59,18 @@ def register(subparsers) -> None:
     p.add_argument("--domain-id", type=_args.domain_id,
                    help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --remote: "
                         "the environment's ROS_DOMAIN_ID)")
-    p.add_argument("--remote", nargs="+", choices=SIDES["robot"] + ("robot",), default=(), metavar="NODE",
-                   help="hand_sim and/or hybrid_controller run on another host (`pbd-grasp nodes NODE` there, same "
-                        "ROS_DOMAIN_ID): wait for them instead of starting them; discovery as the environment says")
+    p.add_argument("--external", action="append", default=[], metavar="ROLE[,ROLE]",
+                   help="hand_sim and/or hybrid_controller are nodes not started here (your own controller, or the "
+                        "cell's on another host: `pbd-grasp nodes NODE` there), same ROS_DOMAIN_ID, discovery as the "
+                        "environment says: wait for the role's contract (docs/contracts.md), any node name")
+    p.add_argument("--remote", nargs="+", default=[], metavar="NODE", help=REMOTE_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
 
 def check(args) -> None:
     """What the argument types cannot check: the grasp itself, and what needs a node started here."""
-    from pbd_grasp.graph.processes import expand_nodes
-
-    args.remote = expand_nodes(args.remote)
-    if "hybrid_controller" in args.remote and args.plot:
-        raise ValueError("--plot needs the controller's episode log: hybrid_controller must run here, not --remote")
+    args.external = external_roles(args, "grasp", SIDES["robot"])
     planned_grasp(args)
 
 
@@ -100,23 +101,30 @@ def run(args) -> int:
     from pbd_grasp.ros.messages import plan_message
 
     plan = plan_message(planned_grasp(args), f"grasp_{args.object}_{args.grasp}_{os.getpid()}", args.variant)
+    bag = args.bag
+    if args.plot and "hybrid_controller" in args.external and not bag:  # no episode log: the plot from a bag
+        bag = Path(tempfile.mkdtemp(prefix="pbd_grasp_plot_")) / "bag"
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote)
+                      domain_id=args.domain_id, progress=say, bag=bag, external=args.external)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3
     except (TimeoutError, RuntimeError, ValueError, OSError) as exc:  # GraphTimeout, CellRunning, refused plan, bag
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 2
+    title = f"{plan.barrett_grasp} on {plan.object_name}: {out['outcome']}"
     if args.plot and out["episode_log"]:
         from pbd_grasp.learning.execution import EpisodeLog
         from pbd_grasp.viz.plots import plot_episode
 
-        plot_episode(args.plot, EpisodeLog.load(out["episode_log"]),
-                     f"{plan.barrett_grasp} on {plan.object_name}: {out['outcome']}")
+        plot_episode(args.plot, EpisodeLog.load(out["episode_log"]), title)
         out["plot"] = str(args.plot)
+    elif args.plot:  # the controller is not the project's: the hand's side of the episode, from the bag
+        from pbd_grasp.viz.demo_outputs import plot_bag
+
+        out["plot"] = str(plot_bag(bag, args.plot, f"{title} (from the bag)"))
     if args.json:
         print(json.dumps(out, sort_keys=True))
     else:

@@ -185,15 +185,17 @@ class GraphClient:
                        "services", timeout_s)
 
     def wait_for_subscriber(self, subscriber: str, exclude_regex: str, timeout_s: float) -> None:
-        """Until node `subscriber` subscribes to every topic now on the graph whose whole name does not
-        match `exclude_regex` (a scenario starts only once the recorder records everything: a message
-        sent before its subscription exists would be missing from the bag, as with `ros2 bag record`)."""
+        """Until node `subscriber` subscribes to every topic now on the graph that has a publisher and whose
+        whole name does not match `exclude_regex` (a scenario starts only once the recorder records
+        everything: a message sent before its subscription exists would be missing from the bag, as with
+        `ros2 bag record`; a topic nobody publishes, e.g. /controller/status beside a user's controller
+        that sends none, is not recorded)."""
         skip = re.compile(exclude_regex) if exclude_regex else None
         node = self.node
 
         def missing():
             return {topic for topic, _ in node.get_topic_names_and_types()
-                    if not (skip and skip.fullmatch(topic))
+                    if not (skip and skip.fullmatch(topic)) and node.count_publishers(topic)
                     and not any(i.node_name == subscriber for i in node.get_subscriptions_info_by_topic(topic))}
 
         self._discover(missing, f"subscriptions of '{subscriber}' to", timeout_s)

@@ -23,6 +23,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemons
 
 from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -52,8 +53,9 @@ class DemoOptions:
     progress: Callable[[str], None] = print
     alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
-    # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
-    remote: tuple[str, ...] = ()
+    # Roles (pbd_grasp.graph.roles) filled by nodes not started here: a user's own, or the cell's run on
+    # another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): their contracts are waited for.
+    external: tuple[str, ...] = ()
 
 
 @dataclass
@@ -79,6 +81,7 @@ class DemoReport:
     bag: str = ""
     wall_time_s: float = 0.0
     step_times_s: dict[str, float] = field(default_factory=dict)
+    external: dict[str, list[str]] = field(default_factory=dict)  # role -> the nodes that provided it
 
     def timed(self, step: str, start: float) -> None:
         """Record the wall time of `step`, which began at time.monotonic() == start."""
@@ -119,21 +122,22 @@ class Cell:
     def call(self, srv_type, service: str, request, timeout_s: float):
         return self.client.call(srv_type, service, request, timeout_s)
 
-    def wait_for_phase_readers(self, timeout_s: float) -> None:
-        """Until object_recognizer subscribes to /demo/phase and this publisher has matched at least
-        the cell's readers of it (object_recognizer, recorders; other readers, possibly of an
-        incompatible QoS, do not count): a phase published before is lost (volatile). Its services
-        are up before that (it loads its model in between): seen in CI, 'scene before: nothing
-        within 15 s' after a 2.5-s graph-up, the recorder alone having the phase."""
+    def wait_for_phase_readers(self, timeout_s: float, recognizers: tuple[str, ...] = ("object_recognizer",)) -> None:
+        """Until the object recognizer (nodes `recognizers`: the cell's, or a user's that fills the
+        role) subscribes to /demo/phase and this publisher has matched at least the cell's readers of
+        it (recognizer, recorders; other readers, possibly of an incompatible QoS, do not count): a
+        phase published before is lost (volatile). Its services are up before that (it loads its
+        model in between): seen in CI, 'scene before: nothing within 15 s' after a 2.5-s graph-up,
+        the recorder alone having the phase."""
         node = self.client.node
 
         def matched() -> bool:
             cells = [r for r in node.get_subscriptions_info_by_topic("/demo/phase")
-                     if r.node_name == "object_recognizer" or r.node_name in RECORDER_NODES]
-            return any(r.node_name == "object_recognizer" for r in cells) and \
+                     if r.node_name in recognizers or r.node_name in RECORDER_NODES]
+            return any(r.node_name in recognizers for r in cells) and \
                 self.phase.get_subscription_count() >= len(cells)
 
-        self.client.spin_until(matched, timeout_s, "object_recognizer's subscription to /demo/phase")
+        self.client.spin_until(matched, timeout_s, f"{', '.join(recognizers)}'s subscription to /demo/phase")
 
     def publish_phase(self, phase: str) -> None:
         """Announce that the scene has reached `phase` now (images stamped from now on show it)."""
@@ -272,7 +276,8 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     cell = Cell(launcher)
     cell.progress = opts.progress
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
-    here = tuple(n for n in wanted if n not in opts.remote)
+    here = tuple(n for n in wanted if n not in opts.external)
+    external = tuple(n for n in wanted if n in opts.external)
     try:
         cell.client.refuse_other_cell(here)
         t = time.monotonic()
@@ -286,15 +291,18 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
                           "(layout config/foxglove_layout.json)")
         up_s = config["timeouts_s"]["graph_up"]
-        if opts.remote:
-            opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
-            cell.client.wait_for_nodes(opts.remote, up_s)
+        if external:
+            opts.progress(f"[1/6] waiting for the contracts of {', '.join(external)} (docs/contracts.md): "
+                          "nodes not started here")
+            report.external = wait_for_roles(cell.client, external, here, up_s)
+            opts.progress("[1/6] " + "; ".join(f"{role} is node {', '.join(nodes)}"
+                                               for role, nodes in report.external.items()))
         cell.client.wait_for_services(SERVICES, up_s)
         cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
         cell.client.refuse_twins(NODES)
-        cell.wait_for_phase_readers(up_s)
+        cell.wait_for_phase_readers(up_s, tuple(report.external.get("object_recognizer", ("object_recognizer",))))
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")

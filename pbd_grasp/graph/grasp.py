@@ -3,9 +3,10 @@
 `execute(plan)` starts both executables in a ROS domain of their own, sets hand_sim's scene to the plan's
 object, asks hand_sim to execute the GraspPlan (place the hand on the approach, precision: retract, then
 lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's
-last status. Either node may run on another host instead (`remote`, started there with `pbd-grasp
-nodes`): then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
-settings) and the lockstep loop runs over the network. With `bag`, a
+last status. Either role may be filled by a node not started here (`external`: a user's own controller, or
+the cell's node on another host, `pbd-grasp nodes` there), waited for by its contract (pbd_grasp.graph.roles):
+then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
+settings), and the lockstep loop may run over the network. With `bag`, a
 recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
 A recorder started before (same domain: `--domain-id`) records the whole episode too: the episode
 starts once every recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
@@ -23,6 +24,7 @@ from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 from pbd_grasp.graph.client import private_client, shared_client
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
+from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
@@ -37,32 +39,34 @@ EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None, remote: tuple[str, ...] = ()) -> dict:
+            bag: Path | None = None, external: tuple[str, ...] = ()) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
-    per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
-    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here)."""
-    here = tuple(n for n in NODES if n not in remote)
-    if "hand_sim" in remote and (realtime or snapshot):
-        raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
+    per-tick log, <log_dir>/<plan_id>.npz; None when the controller is not started here) and 'external'
+    ({role: the nodes that provided it}). external: roles of NODES filled by nodes not started here
+    (`realtime` and `snapshot` need hand_sim here)."""
+    here = tuple(n for n in NODES if n not in external)
+    if "hand_sim" in external and (realtime or snapshot):
+        raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
                          "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
     with Launcher(log_dir) as launcher:
-        if remote:
+        if external:
             client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id)
-            where = f"{', '.join(remote)} on other hosts, {discovery(launcher.env)}"
+            where = f"{', '.join(external)} not started here, {discovery(launcher.env)}"
         else:
             client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
             where = "localhost"
         with client:
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
-            result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
-                                    bag, here)
+            result, status, providers = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s,
+                                               progress, bag, here)
             stop_recorder_last(launcher)
     out = summary(result, status, time.perf_counter() - wall_start)
+    out["external"] = providers
     if bag:
         out["bag"] = str(bag)
     out["logs"], out["domain_id"] = str(log_dir), domain
@@ -78,7 +82,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
 
 def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
-    `plan`; (its GraspResult, the controller's statuses of it)."""
+    `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes})."""
     results = client.collect(GraspResult, "/grasp/result", EVENTS)
     status = client.collect(ControllerStatus, "/controller/status", EVENTS)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
@@ -95,14 +99,17 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     waiting = [n for n in NODES if n not in here]
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
-    client.wait_for_nodes(NODES, START_S)
+    client.wait_for_nodes(here, START_S)
+    providers = wait_for_roles(client, waiting, [p.name for p in launcher.processes], START_S)
     client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
-    client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
+    client.wait_for_topics(["/hand/effort_command"] + (["/controller/status"] if "hybrid_controller" in here else []),
+                           START_S)
     client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
     if bag:
         client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
     client.refuse_twins(NODES)
-    recorders = client.wait_for_recorders(EPISODE_TOPICS, RECORDER_S)
+    published = [t for t in EPISODE_TOPICS if client.node.count_publishers(t)]  # a user's controller: status or not
+    recorders = client.wait_for_recorders(published, RECORDER_S)
     for recorder, left in recorders.items():
         if left:
             progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
@@ -120,7 +127,8 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
                       "grasp result from hand_sim")
     client.spin_for(STATUS_TAIL_S)
-    return next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id]
+    return (next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id],
+            providers)
 
 
 def summary(result, status: list, wall_s: float) -> dict:

@@ -143,3 +143,28 @@ def contract_of(role: str) -> Contract:
     if role not in contracts:
         raise ValueError(f"no contract for role {role!r} in {contracts_path()}: roles {sorted(contracts)}")
     return contracts[role]
+
+
+_RANK = {"best_effort": 0, "reliable": 1, "volatile": 0, "transient_local": 1}
+
+
+def offered_by_contract(topic: str) -> Endpoint | None:
+    """The publisher row of `topic` in any role's contract (what the cell offers on it), None if none."""
+    return next((e for c in load().values() for e in c.endpoints if e.kind == PUBLISHES and e.name == topic), None)
+
+
+def qos_problem(endpoint: Endpoint, reliability: str, durability: str) -> str:
+    """'' when an endpoint of another node with this reliability and durability can stand for the
+    contract's `endpoint`, else why not (DDS matching: a publisher must offer at least what the cell's
+    subscriptions ask, i.e. the row's QoS; a subscription must ask at most what the cell's publisher
+    of the topic offers, its publisher row, else the row itself)."""
+    if endpoint.kind == PUBLISHES:
+        limit, worse = endpoint, lambda mine, theirs: _RANK[mine] < _RANK[theirs]
+        role = "offers"
+    else:
+        limit, worse = offered_by_contract(endpoint.name) or endpoint, lambda mine, theirs: _RANK[mine] > _RANK[theirs]
+        role = "asks for"
+    for mine, theirs in ((reliability, limit.reliability), (durability, limit.durability)):
+        if worse(mine, theirs):
+            return f"{role} {mine} where the cell {'needs' if endpoint.kind == PUBLISHES else 'offers'} {theirs}"
+    return ""

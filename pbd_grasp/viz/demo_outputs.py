@@ -67,21 +67,30 @@ def grasp_log(bag: Path) -> dict[str, np.ndarray]:
     }
 
 
+def plot_bag(bag: Path, path: Path, title: str) -> Path | None:
+    """The Fig.-7-style plot of the bag's grasp episodes (`grasp_log`; the closure force and its
+    set-point when the bag has /controller/status) into `path`; None when the bag has no episode."""
+    log = grasp_log(bag)
+    t = log["time_s"]
+    if not len(t):
+        return None
+    status = len(log["status_time_s"])
+    force = np.interp(t, log["status_time_s"], log["grasp_force_n"]) if status else None
+    setpoint = np.interp(t, log["status_time_s"], log["force_setpoint_n"]) if status else None
+    return plot_grasp_log(path, t, log["q_rad"], log["tactile_n"], force, setpoint, title=title)
+
+
 def write_outputs(bag: Path, out: Path, plan_id: str = "") -> dict[str, str]:
     """Write out/grasp_log.png (Fig. 7 style) and out/topic_counts.json; returns their paths by name,
     with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when it exists."""
     out = Path(out)
-    log = grasp_log(bag)
     outputs = {}
     counts_path = out / "topic_counts.json"
     counts_path.write_text(json.dumps(topic_counts(bag), indent=1, sort_keys=True))
     outputs["topic_counts"] = str(counts_path)
-    if len(log["time_s"]):
-        t = log["time_s"]
-        force = np.interp(t, log["status_time_s"], log["grasp_force_n"]) if len(log["status_time_s"]) else None
-        setpoint = np.interp(t, log["status_time_s"], log["force_setpoint_n"]) if len(log["status_time_s"]) else None
-        outputs["grasp_log"] = str(plot_grasp_log(out / "grasp_log.png", t, log["q_rad"], log["tactile_n"],
-                                                  force, setpoint, title="robot grasp (from the bag)"))
+    plot = plot_bag(bag, out / "grasp_log.png", "robot grasp (from the bag)")
+    if plot is not None:
+        outputs["grasp_log"] = str(plot)
     snapshot = out / f"{plan_id}.png"
     if plan_id and snapshot.is_file():
         outputs["final_grasp"] = str(snapshot)
