@@ -57,12 +57,23 @@ def add_arguments(parser) -> None:
                         metavar=("N_THETA", "N_PHI", "N_PSI"),
                         help="sweep grid (default config/experience.yaml: 9 17 9)")
     parser.add_argument("--skip-sweeps", action="store_true", help="only the one-core timing")
+    parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
+                        help="simulator settings over config/hand_sim.yaml ('hand_sim: ros__parameters: ...', "
+                             "docs/parameters.md)")
+    parser.set_defaults(check=_check)
+
+
+def _check(args) -> None:
+    """--params-file read and checked: the simulator overrides of every job (args.sim)."""
+    from pbd_grasp.parameters.overlay import sweep_overlay
+
+    args.sim = sweep_overlay(args.params_file)
 
 
 def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
     grid = approaches.configured_grid(settings, args.grid)
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
-                            early_stop="default" if early_stop else "")
+                            early_stop="default" if early_stop else "", sim=args.sim)
 
 
 def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:

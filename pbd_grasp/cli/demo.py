@@ -41,6 +41,9 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
+                        help="parameters of the started nodes over config/<node>.yaml: sections '<node>: "
+                             "ros__parameters: {name: value}' (docs/parameters.md); refused naming a bad one")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -58,6 +61,13 @@ def check(args) -> None:
     args.external = external_roles(args, "demo")
     if args.realtime and "hand_sim" in args.external:
         raise ValueError("--realtime needs hand_sim here: start the external one with realtime:=true instead")
+    args.params = {}
+    if args.params_file:
+        from pbd_grasp.graph.demo import BRIDGE, NODES, PER_RUN
+        from pbd_grasp.parameters.overlay import load_overlay
+
+        started = tuple(n for n in NODES if n not in args.external) + ((BRIDGE,) if args.bridge else ())
+        args.params = load_overlay(args.params_file, started, PER_RUN)
 
 
 def run(args) -> int:
@@ -72,7 +82,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, external=args.external)
+                       bridge=args.bridge, external=args.external, params=args.params)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

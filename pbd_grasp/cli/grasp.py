@@ -64,6 +64,9 @@ def register(subparsers) -> None:
                         "cell's on another host: `pbd-grasp nodes NODE` there), same ROS_DOMAIN_ID, discovery as the "
                         "environment says: wait for the role's contract (docs/contracts.md), any node name")
     p.add_argument("--remote", nargs="+", default=[], metavar="NODE", help=REMOTE_HELP)
+    p.add_argument("--params-file", type=_args.in_file, metavar="YAML",
+                   help="parameters of hand_sim, hybrid_controller and the recorder over config/<node>.yaml "
+                        "(docs/parameters.md); refused naming a bad one")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -71,6 +74,13 @@ def register(subparsers) -> None:
 def check(args) -> None:
     """What the argument types cannot check: the grasp itself, and what needs a node started here."""
     args.external = external_roles(args, "grasp", SIDES["robot"])
+    args.params = {}
+    if args.params_file:
+        from pbd_grasp.graph.grasp import NODES, PER_RUN
+        from pbd_grasp.parameters.overlay import load_overlay
+
+        started = tuple(n for n in NODES if n not in args.external) + ("recorder",)
+        args.params = load_overlay(args.params_file, started, PER_RUN)
     planned_grasp(args)
 
 
@@ -107,7 +117,8 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=bag, external=args.external)
+                      domain_id=args.domain_id, progress=say, bag=bag, external=args.external,
+                      params=args.params)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3

@@ -56,7 +56,17 @@ def register(subparsers) -> None:
                         "slower joints: 99.5 %%, the slowest); `pbd-grasp bench stopping` measures them")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
-    p.set_defaults(func=run)
+    p.add_argument("--params-file", type=_args.in_file, metavar="YAML",
+                   help="simulator settings over config/hand_sim.yaml: 'hand_sim: ros__parameters: {breakaway: "
+                        "true, ...}' (docs/parameters.md); they enter the jobs' keys")
+    p.set_defaults(func=run, check=check)
+
+
+def check(args) -> None:
+    """--params-file read and checked (the simulator overrides of every job)."""
+    from pbd_grasp.parameters.overlay import sweep_overlay
+
+    args.sim = sweep_overlay(args.params_file)
 
 
 def settings_from(args) -> dict:
@@ -95,7 +105,7 @@ def run(args) -> int:
     db = args.db or experience.default_db_path()
     todo = make_approaches(args, settings)
     jobs = sweep.learn_jobs(args.object, args.grasp, args.mode, args.variant, todo, settings,
-                            args.mapping, early_stop=args.early_stop)
+                            args.mapping, early_stop=args.early_stop, sim=args.sim)
     report = sweep.run_sweep(jobs, db, workers=args.workers, scheduler=args.scheduler,
                              progress=not args.no_progress, desc=f"learn {args.object}/{args.grasp}/{args.mode}")
     if args.json:

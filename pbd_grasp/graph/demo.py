@@ -56,6 +56,8 @@ class DemoOptions:
     # Roles (pbd_grasp.graph.roles) filled by nodes not started here: a user's own, or the cell's run on
     # another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): their contracts are waited for.
     external: tuple[str, ...] = ()
+    # The user's parameter overlay (pbd_grasp.parameters.overlay, --params-file): {node: {name: value}}.
+    params: dict[str, dict] = field(default_factory=dict)
 
 
 @dataclass
@@ -243,8 +245,12 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
         f"({result.wall_time:.1f} s wall)")
 
 
+# The parameters the demo sets per run (node_parameters): a --params-file may not set them.
+PER_RUN = {"recorder": ("output",), "hand_sim": ("realtime", "snapshot_dir")}
+
+
 def node_parameters(node: str, opts: DemoOptions, bag_dir: Path, snapshot_dir: Path) -> dict:
-    """Per-run parameter overrides on top of config/<node>.yaml."""
+    """Per-run parameter overrides on top of config/<node>.yaml (and the user's overlay): PER_RUN."""
     if node == "recorder":
         return {"output": str(bag_dir)}
     if node == "hand_sim":
@@ -282,12 +288,12 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         cell.client.refuse_other_cell(here)
         t = time.monotonic()
         for node in here:
-            params = node_parameters(node, opts, bag_dir, out)
+            params = opts.params.get(node, {}) | node_parameters(node, opts, bag_dir, out)
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
         if opts.bridge:
-            launcher.start(BRIDGE)
+            launcher.start(BRIDGE, opts.params.get(BRIDGE))
             opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
                           "(layout config/foxglove_layout.json)")
         up_s = config["timeouts_s"]["graph_up"]

@@ -33,18 +33,22 @@ START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
 MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+# The parameters `execute` sets per grasp: a --params-file may not set them.
+PER_RUN = {"recorder": ("output",), "hybrid_controller": ("episode_log_dir",),
+           "hand_sim": ("object_names", "realtime", "object_poses", "variant", "camera_rate_hz", "snapshot_dir")}
 EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
                   "/grasp/result", "/controller/status")
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None, external: tuple[str, ...] = ()) -> dict:
+            bag: Path | None = None, external: tuple[str, ...] = (), params: dict | None = None) -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller is not started here) and 'external'
     ({role: the nodes that provided it}). external: roles of NODES filled by nodes not started here
-    (`realtime` and `snapshot` need hand_sim here)."""
+    (`realtime` and `snapshot` need hand_sim here). params: {node: parameters} over config/<node>.yaml (a
+    checked --params-file, pbd_grasp.parameters.overlay; PER_RUN are this function's own)."""
     here = tuple(n for n in NODES if n not in external)
     if "hand_sim" in external and (realtime or snapshot):
         raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
@@ -63,7 +67,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
             result, status, providers = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s,
-                                               progress, bag, here)
+                                               progress, bag, here, params or {})
             stop_recorder_last(launcher)
     out = summary(result, status, time.perf_counter() - wall_start)
     out["external"] = providers
@@ -80,7 +84,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     return out
 
 
-def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, params):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
     `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes})."""
     results = client.collect(GraspResult, "/grasp/result", EVENTS)
@@ -91,11 +95,11 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if snapshot_dir:
         sim_params["snapshot_dir"] = str(snapshot_dir)
     if bag:
-        launcher.start("recorder", {"output": str(bag)})
+        launcher.start("recorder", params.get("recorder", {}) | {"output": str(bag)})
     if "hand_sim" in here:
-        launcher.start("hand_sim", sim_params)
+        launcher.start("hand_sim", params.get("hand_sim", {}) | sim_params)
     if "hybrid_controller" in here:
-        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        launcher.start("hybrid_controller", params.get("hybrid_controller", {}) | {"episode_log_dir": str(log_dir)})
     waiting = [n for n in NODES if n not in here]
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))

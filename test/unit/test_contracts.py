@@ -67,3 +67,24 @@ def test_a_malformed_row_is_refused_naming_its_line(row, complaint):
 def test_an_unknown_role_is_refused_naming_the_known_ones():
     with pytest.raises(ValueError, match="no contract for role 'gripper'.*hand_sim"):
         contracts.contract_of("gripper")
+
+
+def _row(kind: str, name: str):
+    return next(e for c in contracts.load().values() for e in c.endpoints if e.kind == kind and e.name == name)
+
+
+@pytest.mark.parametrize("kind, name, reliability, durability, problem", [
+    ("publishes", "/hand/effort_command", "reliable", "volatile", ""),
+    ("publishes", "/hand/effort_command", "reliable", "transient_local", ""),  # offers more than asked
+    ("publishes", "/hand/effort_command", "best_effort", "volatile",
+     "offers best_effort where the cell needs reliable"),
+    ("publishes", "/grasp/human", "reliable", "volatile", "offers volatile where the cell needs transient_local"),
+    ("subscribes", "/hand/episode", "reliable", "transient_local", ""),  # hand_sim offers it latched
+    ("subscribes", "/hand/joint_states", "best_effort", "volatile", ""),  # asks less: matches (may lose some)
+    ("subscribes", "/hand/joint_states", "reliable", "transient_local",
+     "asks for transient_local where the cell offers volatile"),
+    ("subscribes", "/glove/joint_states", "reliable", "transient_local", ""),  # glove offers transient_local
+])
+def test_an_endpoint_stands_for_the_contracts_only_with_a_qos_that_matches_the_cells(kind, name, reliability,
+                                                                                     durability, problem):
+    assert contracts.qos_problem(_row(kind, name), reliability, durability) == problem
