@@ -14,6 +14,7 @@ import math
 
 import rclpy
 from pbd_grasp_msgs.msg import HumanGrasp
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -60,14 +61,10 @@ class MyGraspClassifier(Node):
 
 def main():
     rclpy.init()
-    node = MyGraspClassifier()
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        rclpy.spin(MyGraspClassifier())
+    except (KeyboardInterrupt, ExternalShutdownException):  # Ctrl-C (rclpy shuts the context down)
         pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":
