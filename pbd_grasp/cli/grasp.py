@@ -57,7 +57,7 @@ def register(subparsers) -> None:
                                                    "included) into this new bag folder")
     p.add_argument("--timeout", type=_args.timeout_s, default=300.0, help="wall-time limit of the episode [s]")
     p.add_argument("--domain-id", type=_args.domain_id,
-                   help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --remote: "
+                   help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --external: "
                         "the environment's ROS_DOMAIN_ID)")
     p.add_argument("--external", action="append", default=[], metavar="ROLE[,ROLE]",
                    help="hand_sim and/or hybrid_controller are nodes not started here (your own controller, or the "

@@ -3,10 +3,10 @@
 Starts the named node executables (or a side: robot = hand_sim hybrid_controller, teacher = glove
 grasp_classifier object_recognizer grasp_mapper), each with its config/<node>.yaml, in ROS_DOMAIN_ID
 (--domain-id, else the environment's) with the environment's discovery settings, and keeps them running.
-On the other host, `pbd-grasp demo --remote ...` or `pbd-grasp grasp --remote ...` on the same domain starts
-the rest and drives the cell. Exit code 130 / 143 when stopped by Ctrl-C / SIGTERM (the nodes with it), 2
-when nodes of these names already run on the domain or do not come up, 3 when a node died (named, with its
-last log lines).
+On the other host, `pbd-grasp demo --external ...` or `pbd-grasp grasp --external ...` (the old name:
+--remote) on the same domain starts the rest and drives the cell. Exit code 130 / 143 when stopped by
+Ctrl-C / SIGTERM (the nodes with it), 2 when nodes of these names already run on the domain or do not
+come up, 3 when a node died (named, with its last log lines).
 """
 from __future__ import annotations
 

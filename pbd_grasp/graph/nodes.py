@@ -5,7 +5,7 @@
 same names already on the domain (another cell: two would answer each other's requests), says when they are
 on the graph and then keeps them running until it is stopped (Ctrl-C, SIGTERM) or one of them dies
 (NodeDied, named with its last log lines). The orchestrating command on the other host (`pbd-grasp demo
---remote ...`, `pbd-grasp grasp --remote ...`) finds them there and starts the rest.
+--external ...`, `pbd-grasp grasp --external ...`) finds their roles' contracts there and starts the rest.
 """
 from __future__ import annotations
 
