@@ -126,7 +126,7 @@ def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure
     assert 4.5 <= c["pad_force_after_3s_n"][0] <= c["pad_force_after_3s_n"][1] <= 5.5
     # Every tick's state went from A to B and its command back over the veth (plus discovery and status).
     assert a.counter("tx_packets") - sent >= 5000 and a.counter("rx_packets") >= 5000
-    assert "hybrid_controller on other hosts" in err
+    assert "hybrid_controller not started here" in err and "--remote is now --external" in err
     logs = Path(result["logs"])
     assert (logs / "hand_sim.log").is_file() and not (logs / "hybrid_controller.log").exists()
     print(f"lockstep over the veth: {5000 / result['wall_time_s']:.0f} steps/s, {result['tick_timeouts']} tick "
