@@ -180,12 +180,12 @@ def test_a_grasp_that_times_out_stops_its_nodes(tmp_path, ros_env):
 
 def test_a_remote_node_that_dies_ends_the_grasp_naming_it(tmp_path, ros_env):
     """hand_sim on "another host" (a `pbd-grasp nodes robot` process on the same domain) SIGKILLed into the
-    episode: `grasp --remote robot` stops within its discovery lease naming the node, not after its 300-s
+    episode: `grasp --external robot` stops within its discovery lease naming the node, not after its 300-s
     timeout."""
     remote = Command("nodes", "robot", "--logs", str(tmp_path / "remote"))
     try:
         remote.wait_for_line("nodes: hand_sim, hybrid_controller up")
-        grasp = Command("grasp", "--remote", "robot", "--duration", "120")
+        grasp = Command("grasp", "--external", "robot", "--duration", "120")
         grasp.wait_for_line("grasp: started")
         time.sleep(3.0)  # into the episode
         sim = next(pid for pid, cmd in children(remote.process.pid).items() if "hand_sim" in cmd)
