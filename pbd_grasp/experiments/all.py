@@ -5,8 +5,10 @@ model, the box and preshape ablations), Fig. 9 over the top N approaches (`fig9`
 trained pairs and Fig. 9 with the quality x robustness choice (`position`), Fig. 10 with the hand
 placed once and, labelled apart, re-approaching (`bottle-grid`), Table 1 (`rotation`), primitive vs
 detailed training (`training`), breakaway on and off (`breakaway`), the grasp- and
-object-recognition accuracies (`recognition`, smaller settings than the benchmarks') and Figs. 6/7
-with a snapshot of every learned best grasp (`grasp-figures`). Each step resumes from the
+object-recognition accuracies (`recognition`, smaller settings than the benchmarks'), Figs. 6/7
+with a snapshot of every learned best grasp (`grasp-figures`), section 5.1 over its unknowns jointly
+(`counts-joint`), Fig. 9 on held-out trials (`fig9-heldout`), Table 1 over the top approaches
+(`rotation-spread`) and Figs. 7, 2 and 6 measured (`dynamics-figures`). Each step resumes from the
 grasp-experience database (finished jobs are not run again), so an interrupted run continues where
 it stopped. Writes every step's CSV + PNG + markdown into --out, `summary.csv` (one row per number:
 key, what, paper, ours) and the report (--report, default <out>/REPORT.md) with the code version
@@ -54,7 +56,7 @@ def add_arguments(p) -> None:
                    help="Fig. 9 and the dynamic position error: random directions per distance")
     p.add_argument("--fig8-trials", type=_args.count(1, 10_000), default=50,
                    help="Fig. 8 (kinematic): random directions per distance (paper: 50)")
-    p.add_argument("--training-trials", type=_args.count(1, 10_000), default=20,
+    p.add_argument("--training-trials", type=_args.count(1, 10_000), default=50,
                    help="primitive vs detailed: random directions per distance")
     p.add_argument("--rotation-max-deg", type=_args.count(1, 180), default=30, help="Table 1: largest error [deg]")
     p.add_argument("--bottle-half-extent-mm", type=_args.number(0.0, 200.0), default=60.0,
@@ -64,6 +66,16 @@ def add_arguments(p) -> None:
     p.add_argument("--demonstrators", type=_args.count(1, 10_000), default=10,
                    help="grasp recognition: held-out demonstrators (x 10 types x 3)")
     p.add_argument("--scenes", type=_args.count(1, 100_000), default=10, help="object recognition: rendered scenes")
+    p.add_argument("--heldout-trials", type=_args.count(1, 10_000), default=50,
+                   help="Fig. 9 on held-out trials: fresh directions per non-zero distance (paper: 50)")
+    p.add_argument("--joint-box", type=_args.number(0.1, 5.0), nargs="+", default=[0.8, 1.0, 1.2],
+                   help="section 5.1 joint study: box scales (each a dynamic sweep)")
+    p.add_argument("--joint-preshape-rad", type=_args.number(0.0, 1.5), nargs="+", default=[0.0, 0.3, 0.6],
+                   help="section 5.1 joint study: preshape proximal angles [rad] (each a dynamic sweep)")
+    p.add_argument("--spread-top", type=_args.count(1, 100), default=10,
+                   help="Table 1 with its spread: approaches per case")
+    p.add_argument("--sliding-top", type=_args.count(1, 100), default=10,
+                   help="Fig. 6 measured: approaches searched for the sliding box")
     p.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID of the Fig.-7 node processes")
     p.add_argument("--no-graph", action="store_true", help="skip Fig. 7 (the run through the node processes)")
 
@@ -96,6 +108,15 @@ def steps(args) -> list[Step]:
         Step("grasp and object recognition", "recognition",
              ("--out", str(args.out), "--demonstrators", str(args.demonstrators), "--scenes", str(args.scenes)), 45),
         Step("Figs. 6 and 7, best grasps", "figures", tuple(base + graph), 40),
+        Step("section 5.1 joint study", "counts_joint",
+             tuple(base + ["--box", *map(str, args.joint_box), "--preshape-rad", *map(str, args.joint_preshape_rad)]),
+             200),
+        Step("Fig. 9 on held-out trials", "fig9_heldout",
+             tuple(base + ["--top", str(args.top), "--train-trials", str(args.trials),
+                           "--heldout-trials", str(args.heldout_trials)]), 150),
+        Step("Table 1 with its spread", "rotation_spread",
+             tuple(base + ["--max-deg", str(args.rotation_max_deg), "--top", str(args.spread_top)]), 90),
+        Step("Figs. 7, 2 and 6 measured", "dynamics_figures", tuple(base + ["--top", str(args.sliding_top)]), 40),
     ]
 
 
@@ -144,6 +165,13 @@ def machine() -> dict:
             "mujoco": mujoco.__version__, "host": platform.node()}
 
 
+def sweep_seed(args) -> int:
+    """The seed S every step derives its random streams from (--seed, else config/experience.yaml's)."""
+    from pbd_grasp.parameters import load_node_params
+
+    return int(args.seed if args.seed is not None else load_node_params("experience")["seed"])
+
+
 def load() -> str:
     """The 1/5/15-min load averages."""
     return " ".join(f"{v:.2f}" for v in os.getloadavg())
@@ -188,7 +216,7 @@ def run(args) -> dict:
     wall_s = time.perf_counter() - wall_start
     run_info = {"version": version, "started": started.strftime("%Y-%m-%d %H:%M UTC"), "wall_s": wall_s,
                 "load_start": load_start, "load_end": load(), "machine": machine(), "timing": timing,
-                "command": command_line(args), "db": str(args.db)}
+                "command": command_line(args), "db": str(args.db), "seed": sweep_seed(args)}
     summary = report.summary_rows(results, args)
     summary_path = common.write_csv(out / "summary.csv", ["key", "what", "paper", "ours"],
                                     [[r.key, r.what, r.paper, r.ours] for r in summary])

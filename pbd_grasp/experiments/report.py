@@ -5,7 +5,6 @@ and CSV files; no experiment runs here.
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -13,15 +12,30 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
+from pbd_grasp.experiments.step_results import (
+    BREAKAWAY,
+    COUNTS,
+    COUNTS_JOINT,
+    DYNAMICS,
+    FIG8,
+    FIG9,
+    FIG9_HELDOUT,
+    FIG9_PICK,
+    FIG10,
+    FIG10_RE,
+    FIGURES,
+    RECOGNITION,
+    SEEDS,
+    TABLE1,
+    TABLE1_SPREAD,
+    TRAINING,
+    moved_mean,
+    rates_by_case,
+    read_csv,
+)
 from pbd_grasp.planning import experience
 from pbd_grasp.vocabulary import DISCARDED_REACH, DISCARDED_TABLE, FAILED, FORCE_CLOSURE, SIMULATION_ERROR
 
-# The step names of pbd_grasp.experiments.all.steps.
-COUNTS, FIG9, FIG8, FIG9_PICK = ("section 5.1 counts", "Fig. 9 over the top approaches", "Fig. 8 (kinematic)",
-                                 "Fig. 9 (dynamic, quality x robustness)")
-FIG10, FIG10_RE, TABLE1, TRAINING = ("Fig. 10 (hand placed once)", "Fig. 10 (hand re-approaches)", "Table 1 (rotation)",
-                                     "primitive vs detailed training")
-BREAKAWAY, RECOGNITION, FIGURES = "breakaway on and off", "grasp and object recognition", "Figs. 6 and 7, best grasps"
 PLOT_ONLY = "plot only"
 
 
@@ -33,15 +47,6 @@ class SummaryRow:
     what: str
     paper: str
     ours: str
-
-
-def read_csv(path) -> list[dict]:
-    """Rows of a CSV file as dicts ([] when there is none)."""
-    path = Path(path) if path else None
-    if not path or not path.is_file():
-        return []
-    with open(path, newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
 
 
 def read_summary(path) -> dict[str, str]:
@@ -62,24 +67,9 @@ def counts_text(t: dict) -> dict[str, str]:
             "error": f"{t[SIMULATION_ERROR]:,}", "fc_share": pct(t["fc_share"])}
 
 
-def rates_by_case(rows: list[dict]) -> dict[tuple, dict[float, float]]:
-    """Success rate by distance [cm] for each (object, grasp, trained_on) of a position/training CSV."""
-    out: dict[tuple, dict[float, float]] = {}
-    for r in rows:
-        case = (r["object"], r["grasp"], r["trained_on"])
-        out.setdefault(case, {})[float(r["distance_cm"])] = float(r["success_rate"])
-    return out
-
-
 def curve(rates: dict[float, float]) -> str:
     """'100 / 82 / 68 / 60 / 48 %' over the distances."""
     return " / ".join(f"{100 * rates[d]:.0f}" for d in sorted(rates)) + " %"
-
-
-def moved_mean(rates: dict[float, float]) -> float:
-    """Mean success over the non-zero distances."""
-    values = [v for d, v in rates.items() if d > 0]
-    return sum(values) / len(values) if values else math.nan
 
 
 def tolerances(rows: list[dict]) -> dict[tuple, int | None]:
@@ -175,6 +165,21 @@ def summary_rows(results: dict, args) -> list[SummaryRow]:
     if rec:
         add("recognition.grasp", "grasp recognition, ten types", "~96 %", f"{100 * rec['grasp_accuracy']:.1f} %")
         add("recognition.object", "object recognition, five objects", "~100 %", f"{100 * rec['object_accuracy']:.1f} %")
+    held = results.get(FIG9_HELDOUT)
+    for key, c in (held or {}).get("couplings", {}).items():
+        for name, t in c["tests"].items():
+            add(f"fig9.heldout.{key}.{name}", f"Fig. 9 held-out, breakaway {key}: {name.replace('_', ' ')}",
+                "significantly better" if name == "dynamic_vs_kinematic" else "-",
+                f"{t['k_better']}/{t['n']} vs {t['k_worse']}/{t['n']}, {100 * t['difference']:+.0f} points "
+                f"[{100 * t['low']:+.0f}, {100 * t['high']:+.0f}], p = {t['p']:.3g}")
+    joint = results.get(COUNTS_JOINT)
+    if joint:
+        add("s51.joint.within", "5.1 joint study: combinations within 10 % of all four counts", "-",
+            f"{len(joint['within'])} of {joint['combinations']}")
+        if joint.get("default"):
+            t = joint["default"]["t"]
+            add("s51.joint.default", "5.1 default (BarrettHand on a WAM): discarded / run / FC / failed",
+                "1,035 / 342 / 171 / 170", f"{t['discarded']:,} / {t['run']:,} / {t[FORCE_CLOSURE]:,} / {t[FAILED]:,}")
     figs = results.get(FIGURES)
     if figs and figs.get("fig7"):
         add("fig7.outcome", "Fig. 7 run (third best approach, node processes)", "force closure",
@@ -379,7 +384,7 @@ def render(results: dict, summary: list[SummaryRow], run: dict, out: Path, repor
              f"{m['python']}", f"- Machine: {m['cpu']}, {m['cores']} cores, {m['os']}",
              f"- Started {run['started']}; wall time **{run['wall_s'] / 60:.1f} min**; load average (1/5/15 min) "
              f"{run['load_start']} at the start, {run['load_end']} at the end",
-             f"- Command: `{run['command']}`; database `{run['db']}`"]
+             f"- Command: `{run['command']}`; database `{run['db']}`; sweep seed S = {run.get('seed', '-')}"]
     conn = experience.connect(run["db"])
     try:
         versions = conn.execute("SELECT code_version, COUNT(*) FROM attempts GROUP BY code_version "
@@ -396,12 +401,21 @@ def render(results: dict, summary: list[SummaryRow], run: dict, out: Path, repor
 
     lines += [markdown_table(header, table), "## The paper's claims, checked", ""]
     lines += [f"- {c}" for c in claims(results, run["db"])]
+    from pbd_grasp.experiments import verdicts
+
+    csvs = {name: read_csv((results.get(name) or {}).get("csv")) for name in (FIG8, TABLE1, TABLE1_SPREAD, TRAINING)}
+    lines += ["", "## Section 5, claim by claim", "",
+              "Each claim with its verdict and the number that decides it; the rules are fixed before the run "
+              "(pbd_grasp/experiments/verdicts.py).", "",
+              markdown_table(["claim", "verdict", "deciding number", "experiment"], verdicts.table(results, csvs))]
     sections = [(COUNTS, "Section 5.1: the sweep counts"), (FIG9, "Fig. 9 over the top approaches"),
                 (BREAKAWAY, "Breakaway on and off"), (FIG8, "Fig. 8: position error, kinematic"),
                 (FIG9_PICK, "Fig. 9: position error, dynamic, one approach"), (FIG10, "Fig. 10: the bottle grid"),
                 (FIG10_RE, "Fig. 10 variant: the hand re-approaches"), (TABLE1, "Table 1: rotation error"),
                 (TRAINING, "Primitive vs detailed training"), (RECOGNITION, "Grasp and object recognition"),
-                (FIGURES, "Figs. 6 and 7, and every learned best grasp")]
+                (FIGURES, "Figs. 6 and 7, and every learned best grasp"),
+                (COUNTS_JOINT, "Section 5.1 over the unknowns jointly"), (FIG9_HELDOUT, "Fig. 9 on held-out trials"),
+                (TABLE1_SPREAD, "Table 1 with its spread"), (DYNAMICS, "Figs. 7, 2 and 6 measured")]
     for name, title in sections:
         lines.append("")
         result = results.get(name)
@@ -416,13 +430,18 @@ def render(results: dict, summary: list[SummaryRow], run: dict, out: Path, repor
             for png in ("fig6.png", "fig7.png", "best_grasps.png"):
                 if (out / png).is_file():
                     lines += ["", f"![{png}]({rel(out / png)})"]
+        elif name == DYNAMICS:
+            for png in ("fig7_convergence.png", "fig2_centering.png", "fig6_sliding.png"):
+                if (out / png).is_file():
+                    lines += ["", f"![{png}]({rel(out / png)})"]
         elif result.get("png"):
             lines += ["", f"![{Path(result['png']).name}]({rel(result['png'])})"]
         if result.get("csv"):
             lines += ["", f"Data: [{Path(result['csv']).name}]({rel(result['csv'])})"]
-    lines += ["", "## Wall time and load average per step", ""]
-    lines.append(markdown_table(["step", "command", "wall [s]", "load before -> after"],
+    lines += ["", "## Wall time, load average and seeds per step", ""]
+    lines.append(markdown_table(["step", "command", "wall [s]", "load before -> after", "seeds"],
                                 [[t["step"] + (f" (**failed**: {t['error']})" if t["error"] else ""),
                                   f"`{t['command']}`", f"{t['wall_s']:.1f}",
-                                  f"{t['load_before']} -> {t['load_after']}"] for t in run["timing"]]))
+                                  f"{t['load_before']} -> {t['load_after']}", SEEDS.get(t["step"], "-")]
+                                 for t in run["timing"]]))
     return "\n".join(lines) + "\n"

@@ -165,7 +165,7 @@ def test_the_steps_of_evaluate_all_pass_their_options_on(tmp_path):
     args = parsed(everything, "--db", tmp_path / "e.sqlite", "--out", tmp_path, "--grid", 3, 5, 3, "--top", 7,
                   "--trials", 4, "--no-ablations", "--no-graph")
     plan = everything.steps(args)
-    assert len(plan) == 11 and len({s.name for s in plan}) == 11
+    assert len(plan) == 15 and len({s.name for s in plan}) == 15
     for step in plan:
         module, step_args = everything.parse_step(step)
         assert step_args.out == tmp_path
@@ -176,30 +176,102 @@ def test_the_steps_of_evaluate_all_pass_their_options_on(tmp_path):
     assert "--top 7" in everything.command_line(args) and "--no-graph" in everything.command_line(args)
 
 
+# The steps of issue 25 at their smallest: the joint study on the sweeps the other steps make already.
+SMALL_NEW = ["--heldout-trials", "1", "--spread-top", "2", "--sliding-top", "1", "--joint-box", "1.0",
+             "--joint-preshape-rad", "0.0", "0.6"]
+
+
 def test_evaluate_all_on_a_small_grid_writes_the_report(tmp_path):
     db, out = tmp_path / "e.sqlite", tmp_path / "results"
     report = tmp_path / "RESULTS.md"
     code = main(["evaluate", "all", "--db", str(db), "--out", str(out), "--report", str(report), "--grid", "2", "3",
                  "2", "--top", "2", "--trials", "1", "--fig8-trials", "1", "--training-trials", "1",
                  "--rotation-max-deg", "1", "--bottle-half-extent-mm", "20", "--ablation", "preshape_0.6",
-                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress"])
+                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress", *SMALL_NEW])
     assert code == 0
     text = report.read_text()
     for needle in ("Code version", "MuJoCo", "wall time", "## The paper's numbers beside ours",
                    "## The paper's claims, checked", "1,035", "Fig. 9", "Fig. 10", "Table 1", "Breakaway",
-                   "recognition", "Wall time and load average per step", "](results/fig6.png)"):
+                   "recognition", "Wall time, load average and seeds per step", "](results/fig6.png)",
+                   "## Section 5, claim by claim", "Fig. 9 on held-out trials", "over the unknowns jointly",
+                   "Table 1 with its spread", "](results/fig7_convergence.png)"):
         assert needle in text, needle
     keys = {r["key"] for r in read_csv(out / "summary.csv")}
     assert {"s51.discarded", "s51.reach.discarded", "s51.ablation.preshape_0.6.discarded", "fig9.claim",
             "fig10.fixed", "fig10.reapproach", "table1.mug.precision_disc", "recognition.grasp",
-            "breakaway.off.fc_share"} <= keys
+            "breakaway.off.fc_share", "s51.joint.within", "fig9.heldout.on.dynamic_vs_kinematic"} <= keys
     # Resumable: a second run finds every job in the database and adds a column from the first.
     shutil.copy(out / "summary.csv", tmp_path / "before.csv")
     jobs = len(experience.done_job_keys(experience.connect(db)))
     code = main(["evaluate", "all", "--db", str(db), "--out", str(out), "--report", str(report), "--grid", "2", "3",
                  "2", "--top", "2", "--trials", "1", "--fig8-trials", "1", "--training-trials", "1",
                  "--rotation-max-deg", "1", "--bottle-half-extent-mm", "20", "--ablation", "preshape_0.6",
-                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress",
+                 "--demonstrators", "1", "--scenes", "1", "--no-graph", "--allow-dirty", "--no-progress", *SMALL_NEW,
                  "--before", str(tmp_path / "before.csv")])
     assert code == 0 and len(experience.done_job_keys(experience.connect(db))) == jobs
     assert "| what | paper | ours | before |" in report.read_text()
+
+
+def test_wilson_and_newcombe_intervals_match_their_published_values():
+    from pbd_grasp.experiments import stats
+
+    # Newcombe (1998), Table I: 81/263 -> 0.2553-0.3662; 0/10 -> 0-0.2775; and the difference 56/70 - 48/80
+    # (Table II, example (a)) -> 0.0524-0.3339.
+    assert stats.wilson(81, 263) == pytest.approx((0.2553, 0.3662), abs=1e-4)
+    assert stats.wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    d, low, high = stats.difference(56, 70, 48, 80)
+    assert (d, low, high) == pytest.approx((0.2, 0.0524, 0.3339), abs=1e-4)
+    assert stats.mcnemar_greater(9, 1) == pytest.approx(11 / 1024)  # P(X >= 9), X ~ Bin(10, 1/2)
+    assert stats.mcnemar_greater(0, 0) == 1.0
+    with pytest.raises(ValueError, match="successes"):
+        stats.wilson(11, 10)
+
+
+def test_fig9_heldout_chooses_on_training_trials_and_tests_on_fresh_ones(tmp_path):
+    from pbd_grasp.experiments import fig9_heldout
+    from pbd_grasp.robot import sim_settings
+
+    db, out = tmp_path / "e.sqlite", tmp_path / "out"
+    assert main(["evaluate", "fig9-heldout", "--db", str(db), "--out", str(out), "--grid", "3", "5", "3", "--top", "2",
+                 "--train-trials", "2", "--heldout-trials", "3", "--distances-cm", "0", "2", "--coupling", "on",
+                 "--no-progress"]) == 0
+    with sqlite3.connect(db) as conn:
+        trials = conn.execute("SELECT purpose, mode, source_id, error_x_m, error_y_m, outcome FROM attempts "
+                              "WHERE purpose != 'learn'").fetchall()
+    train = {(round(x, 12), round(y, 12)) for p, *_, x, y, _ in trials if p != fig9_heldout.HELDOUT}
+    held = {(round(x, 12), round(y, 12)) for p, *_, x, y, _ in trials if p == fig9_heldout.HELDOUT}
+    assert (0.0, 0.0) in held and len(held - {(0.0, 0.0)}) == 3 and not (held - {(0.0, 0.0)}) & train
+    # Each mode's pick is its best candidate by quality x training success, found in the rows.
+    for mode, purpose in (("dynamic", "position_error"), ("kinematic", fig9_heldout.TRAIN_KINEMATIC)):
+        sim_text = experience.sim_params_text(sim_settings.overrides((("breakaway", True),), mode))
+        top = experience.ranked_approaches(db, "rice_box", "two_finger_thumb", "detailed", mode, 2, sim_params=sim_text)
+        score = {b["source_id"]: b["quality"] * sum(o == FORCE_CLOSURE for p, m, s, _, _, o in trials
+                                                    if p == purpose and m == mode and s == b["source_id"]) / 4
+                 for b in top}
+        picked = {s for p, m, s, *_ in trials if p == fig9_heldout.HELDOUT and m == mode}
+        assert max(score, key=score.get) in picked
+    rows = read_csv(out / "fig9_heldout.csv")
+    assert {r["curve"] for r in rows} == {label for _, _, label in fig9_heldout.CURVES}
+    assert {(r["distance_cm"], r["trials"]) for r in rows} == {("0.0", "2"), ("2.0", "3")}
+    md = (out / "fig9_heldout.md").read_text()
+    assert "McNemar" in md and "Wilson" in md and "**Verdict**" in md
+
+
+def test_the_joint_study_without_rules_is_the_sweep_and_its_rules_only_discard(tmp_path):
+    from pbd_grasp.experiments import counts_joint
+
+    ctx = common.Context(parsed(counts_joint, "--db", tmp_path / "e.sqlite", "--out", tmp_path, "--grid", 3, 9, 2,
+                                "--no-progress"))
+    jobs = counts_joint.sweep_jobs(ctx, 1.0, 0.0)
+    assert jobs == ctx.learn_jobs(counts.OBJECT, counts.GRASP, counts.VARIANT, "dynamic")  # the learning sweep
+    assert counts_joint.sweep_jobs(ctx, 0.8, 0.0)[0].purpose == "ablation:box_0.8"  # evaluate counts' ablation
+    results = ctx.run(jobs, "joint")
+    heights, reach = counts_joint.geometry(jobs)
+    plain = counts.tally(counts.outcomes_of(jobs, results))
+    assert counts.tally(counts_joint.apply_rules(jobs, results, heights, reach, None, None)) == plain
+    strict = counts.tally(counts_joint.apply_rules(jobs, results, heights, reach, 0.08, 0.65))
+    assert strict["discarded"] >= plain["discarded"] and strict[FORCE_CLOSURE] <= plain[FORCE_CLOSURE]
+    assert strict["approaches"] == plain["approaches"]
+    # An approach the simulator placed has its palm above the table; a refused one has no height.
+    placed = [j for j, h in zip(jobs, heights) if h == h]
+    assert placed and all(h > 0 for h in heights if h == h)
