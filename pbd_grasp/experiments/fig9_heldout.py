@@ -19,10 +19,11 @@ Decided before the run (so that the answer cannot pick the method):
   1-4 cm pooled (the trials are paired: the same error for both), effect size the difference of the
   rates with Newcombe's 95 % interval and Cohen's h; alpha = 0.05. The same for (c): the one approach
   dynamically vs kinematically.
-- Finger coupling: each model (`--coupling`: breakaway on = the TorqueSwitch, off = the fixed 1:3
-  relation) is run as its own experiment with its own sweeps, choices and trials. The kinematic close is
-  GraspIt!'s auto-grasp, whose fingers break away, so "on" has the same coupling in both modes and
-  "off" differs between them (the kinematic close has no fixed-coupling model).
+- Finger coupling: each model (`--coupling`) is run as its own experiment with its own sweeps, choices
+  and trials: "on", the TorqueSwitch in the dynamic step and GraspIt!'s breaking-away auto-grasp in the
+  kinematic close (the same model in both modes); "fixed", the fixed 1:3 relation in both (the dynamic
+  step's breakaway off, the kinematic close's too: SimParams.kinematic_breakaway); "off", the cell's
+  default, fixed in the dynamic step and breaking away in the kinematic close (the two modes differ).
 """
 from __future__ import annotations
 
@@ -44,7 +45,11 @@ TRAIN_KINEMATIC = "fig9_kinematic_train"  # purpose of the kinematic candidates'
 HELDOUT = "fig9_heldout"  # purpose of the held-out trials
 PAPER_TRIALS = (50, 14, 18, 18, 12)  # Fig. 9's trials at 0, 1, 2, 3, 4 cm
 COUPLINGS = {"on": "breakaway on (TorqueSwitch; the kinematic close breaks away too: the same model in both modes)",
-             "off": "breakaway off (fixed 1:3 coupling in the dynamic step; the kinematic close breaks away)"}
+             "fixed": "fixed 1:3 coupling in both modes (the dynamic step's and the kinematic close's)",
+             "off": "breakaway off (fixed 1:3 coupling in the dynamic step; the kinematic close breaks away: the "
+                    "cell's default, the modes differ)"}
+SIMS = {"on": (("breakaway", True),), "fixed": (("breakaway", False), ("kinematic_breakaway", False)),
+        "off": (("breakaway", False),)}
 CURVES = (("kinematic_pick", KINEMATIC, "(a) kinematically chosen, closed kinematically"),
           ("dynamic_pick", DYNAMIC, "(b) dynamically chosen, closed dynamically"),
           ("dynamic_pick", KINEMATIC, "(c) dynamically chosen, closed kinematically"),
@@ -139,7 +144,7 @@ def rate_cell(v: list[bool]) -> str:
 
 def coupling_run(ctx: common.Context, key: str, args) -> dict:
     """Choose, run held-out and test for one coupling model."""
-    sim = (("breakaway", key == "on"),)
+    sim = SIMS[key]
     train_seed = direction_seed(ctx, experience.POSITION_ERROR, OBJECT, GRASP, DYNAMIC)
     picks, candidates = {}, {}
     for mode, name in ((DYNAMIC, "dynamic_pick"), (KINEMATIC, "kinematic_pick")):
@@ -192,7 +197,7 @@ def verdict(results: list[dict]) -> str:
 
 def run(args) -> dict:
     ctx = common.Context(args)
-    results = [coupling_run(ctx, key, args) for key in (args.coupling or sorted(COUPLINGS, reverse=True))]
+    results = [coupling_run(ctx, key, args) for key in (args.coupling or list(COUPLINGS))]
     header = ["curve"] + [f"{d:g} cm" for d in args.distances_cm]
     rows, sections = [], []
     fig = common.figure(figsize=(6 * len(results), 4.3))
@@ -212,7 +217,7 @@ def run(args) -> dict:
                                fmt="o-" if "(c)" not in label else "s:", capsize=3, label=label)
             del line
         ax.set(xlabel="position error [cm]", ylabel="force closure, held-out [%]", ylim=(-5, 105),
-               title=f"breakaway {r['coupling']}")
+               title=f"coupling {r['coupling']}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         picks = "; ".join(f"{n.replace('_', ' ')}: {pick_text(p)}" for n, p in r["picks"].items() if p)

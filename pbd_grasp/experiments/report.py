@@ -168,7 +168,7 @@ def summary_rows(results: dict, args) -> list[SummaryRow]:
     held = results.get(FIG9_HELDOUT)
     for key, c in (held or {}).get("couplings", {}).items():
         for name, t in c["tests"].items():
-            add(f"fig9.heldout.{key}.{name}", f"Fig. 9 held-out, breakaway {key}: {name.replace('_', ' ')}",
+            add(f"fig9.heldout.{key}.{name}", f"Fig. 9 held-out, coupling {key}: {name.replace('_', ' ')}",
                 "significantly better" if name == "dynamic_vs_kinematic" else "-",
                 f"{t['k_better']}/{t['n']} vs {t['k_worse']}/{t['n']}, {100 * t['difference']:+.0f} points "
                 f"[{100 * t['low']:+.0f}, {100 * t['high']:+.0f}], p = {t['p']:.3g}")

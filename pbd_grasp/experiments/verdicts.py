@@ -8,8 +8,9 @@ The rules:
 - Fig. 8, power more robust than precision: reproduced when the weakest power grasp's success over 1-4 cm
   beats the strongest precision grasp's, partly when the power grasps' mean beats the precision ones'.
 - Fig. 9, dynamic significantly better: on the held-out trials (`evaluate fig9-heldout`), one-sided exact
-  McNemar p < 0.05 with a positive difference; reproduced when it holds for both finger-coupling models,
-  partly for one, not for none.
+  McNemar p < 0.05 with a positive difference; reproduced when it holds for both finger-coupling models
+  that are the same in both modes ("on": breaking away, "fixed": the 1:3 relation), partly for one, not
+  for none (the cell's default "off", fixed dynamically and breaking away kinematically, is reported beside).
 - Fig. 10: reproduced when at least two thirds of the cells reach force closure with the hand placed once.
 - Table 1: per case, reproduced when the top approach's tolerance is within 5 deg of the paper's, partly
   when the paper's value lies within the range of the top 10, else not (symmetric objects: unaffected =
@@ -36,6 +37,7 @@ REPRODUCED, PARTLY, NOT = "reproduced", "partly", "not"
 THRESHOLD = -0.10  # primitive minus detailed: "by much" is a loss of more than 10 points
 CONVERGED_DEG = 2.0
 SLID_MM = 5.0
+SAME_COUPLING = ("on", "fixed")  # fig9_heldout's coupling models with one finger model in both modes
 
 
 def _moved_counts(rows: list[dict], case: tuple) -> tuple[int, int]:
@@ -98,8 +100,9 @@ def table(results: dict, csvs: dict) -> list[list[str]]:
         for key, c in held["couplings"].items():
             t = c["tests"].get("dynamic_vs_kinematic")
             if t:
-                holds[key] = t["p"] < 0.05 and t["difference"] > 0
-                parts.append(f"breakaway {key}: {100 * t['difference']:+.0f} points [{100 * t['low']:+.0f}, "
+                if key in SAME_COUPLING:
+                    holds[key] = t["p"] < 0.05 and t["difference"] > 0
+                parts.append(f"coupling {key}: {100 * t['difference']:+.0f} points [{100 * t['low']:+.0f}, "
                              f"{100 * t['high']:+.0f}], p = {t['p']:.3g}")
         n = sum(holds.values())
         verdict = REPRODUCED if holds and n == len(holds) else (PARTLY if n else NOT)

@@ -33,7 +33,10 @@ class SimParams:
     step is on; off (the default) each finger's distal joint keeps the fixed 1:3 relation to its
     proximal joint at any force, the model under the paper's controller, chosen because it reproduces
     the paper's Fig. 9 and the TorqueSwitch does not (`pbd-grasp evaluate breakaway`); the kinematic
-    close always breaks away, as GraspIt!'s Barrett does (`DYNAMIC_ONLY`); breakaway_force_n:
+    close breaks away as GraspIt!'s Barrett does unless kinematic_breakaway is off (`DYNAMIC_ONLY`);
+    kinematic_breakaway: in the kinematic close a blocked proximal link lets its distal link close on
+    (GraspIt!'s BreakAwayDOF, the default); off, a finger stops as soon as either of its links touches (the
+    fixed 1:3 coupling in the kinematic close too, `KINEMATIC_ONLY`); breakaway_force_n:
     proximal-link contact force at which the TorqueSwitch releases the distal link; close_step_rad:
     coarse step of the kinematic close; contact_tolerance_m: in the kinematic close, hand and object
     surfaces closer than this count as touching (GraspIt!'s contact threshold; larger than gap_m so
@@ -51,12 +54,15 @@ class SimParams:
     march_step_m: float = 0.004
     breakaway: bool = False
     breakaway_force_n: float = 3.0
+    kinematic_breakaway: bool = True
     close_step_rad: float = 0.035
     contact_tolerance_m: float = 0.001
     object_scale: tuple[float, float, float] = NO_SCALE
 
     # The settings only the dynamic step reads (a kinematic close is the same without them).
     DYNAMIC_ONLY = ("breakaway", "breakaway_force_n")
+    # The settings only the kinematic close reads (a dynamic episode is the same without them).
+    KINEMATIC_ONLY = ("kinematic_breakaway",)
 
     def __post_init__(self) -> None:
         limits.bounded("wrist_offset_m", self.wrist_offset_m, 0.0, limits.MAX_REACH_M)
@@ -77,12 +83,14 @@ REFERENCE = SimParams(breakaway=True)
 def overrides(pairs=(), mode: str = DYNAMIC) -> tuple:
     """The settings of a job, SimParams() with `pairs` ((name, value) pairs or a dict) applied, that
     differ from REFERENCE: a sorted tuple of (name, value) pairs (lists made tuples). In kinematic mode
-    the settings only the dynamic step reads (SimParams.DYNAMIC_ONLY) are left out: the job is the
-    same without them. ValueError naming an unknown setting or a bad value."""
+    the settings only the dynamic step reads (SimParams.DYNAMIC_ONLY) are left out, in dynamic mode those
+    only the kinematic close reads (SimParams.KINEMATIC_ONLY): the job is the same without them.
+    ValueError naming an unknown setting or a bad value."""
     params = replace(SimParams(), **dict(checked(pairs)))
     return tuple(sorted((f.name, getattr(params, f.name)) for f in fields(SimParams)
                         if getattr(params, f.name) != getattr(REFERENCE, f.name)
-                        and (mode == DYNAMIC or f.name not in SimParams.DYNAMIC_ONLY)))
+                        and (mode == DYNAMIC or f.name not in SimParams.DYNAMIC_ONLY)
+                        and (mode != DYNAMIC or f.name not in SimParams.KINEMATIC_ONLY)))
 
 
 def checked(pairs=()) -> tuple:

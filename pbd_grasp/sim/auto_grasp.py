@@ -18,7 +18,8 @@ class AutoGrasp:
         """GraspIt!'s auto-grasp: from the current hand pose, close every finger until its links touch
         something (the object stays fixed); a blocked proximal link lets the distal link close on, as
         GraspIt!'s model of the Barrett's finger DOFs does (its BreakAwayDOF), whatever
-        SimParams.breakaway says (that switch is the dynamic TorqueSwitch's).
+        SimParams.breakaway says (that switch is the dynamic TorqueSwitch's); with
+        SimParams.kinematic_breakaway off a finger stops when either link touches (the fixed coupling).
         Surfaces within contact_tolerance_m count as touching: the hand is moved that far forward
         along its approach for the close and the evaluation, and back afterwards. Returns the quality
         of the final contacts (contact forces are not meaningful here)."""
@@ -67,6 +68,8 @@ class AutoGrasp:
         while True:
             prox_moving &= ~hit_p & ~hit_d & (prox < self._prox_limit)
             dist_moving &= ~hit_d & (dist < self._dist_limit)
+            if not self.params.kinematic_breakaway:  # the fixed coupling: the distal link moves with its proximal
+                dist_moving &= prox_moving
             if not dist_moving.any():
                 break
             base_p, base_d = prox.copy(), dist.copy()

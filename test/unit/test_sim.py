@@ -210,3 +210,17 @@ def test_snapshot_png_is_written(tmp_path):
     path = tmp_path / "grasp.png"
     sim.snapshot_png(path, 320, 240)
     assert path.stat().st_size > 5000
+
+
+@pytest.mark.parametrize("breakaway", [True, False])
+def test_the_kinematic_close_breaks_away_unless_the_fixed_coupling_is_asked_for(breakaway):
+    sim = HandSimulator([ObjectPlacement("mug", TablePose(0.0, 0.0))], params=SimParams(kinematic_breakaway=breakaway))
+    spread = np.array([np.pi / 2, 0.0, 0.0, 0.0])  # from 45 deg above, F3's proximal link meets the mug's rim
+    assert sim.place_hand(Approach(np.pi / 4, 0.0, np.pi / 2, 0.25), spread) == PLACED
+    assert sim.kinematic_close(spread).outcome == FORCE_CLOSURE
+    q = sim.state().joint_positions_rad
+    proximal, distal = q[[1, 3, 5]], q[[2, 4, 6]]
+    if breakaway:  # a proximal link blocked by the mug, its distal link closed on (GraspIt!'s BreakAwayDOF)
+        assert np.any(distal > proximal / 3 + 0.05)
+    else:  # every finger stopped as a whole: the distal joint at a third of its proximal one
+        np.testing.assert_allclose(distal, proximal / 3, atol=1e-9)
