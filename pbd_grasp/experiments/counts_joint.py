@@ -36,7 +36,9 @@ from pbd_grasp.vocabulary import DISCARDED_REACH, DISCARDED_TABLE, DYNAMIC, FAIL
 NAME = "counts-joint"
 BOXES = (0.8, 1.0, 1.2)  # uniform scale of the 140 x 60 x 190 mm box
 PRESHAPES_RAD = (0.0, 0.3, 0.6)  # proximal angle of the fingers before the approach
-CLEARANCES_M = (None, 0.05, 0.08)  # None: the simulator's rule; else the palm centre this far above the table
+# None: the simulator's rule; else the placed palm centre at least this far above the table top [m] (a
+# horizontal approach leaves it at the box's mid-height, 95 mm: 0.10 m discards those)
+CLEARANCES_M = (None, 0.05, 0.10)
 WAM_REACH_M = 0.855  # Barrett WAM: 0.55 m + 0.30 m links with 0.045 m elbow offsets, shoulder to wrist centre
 WAM_WRIST_OFFSET_M = 0.136  # palm -> BarrettHand flange 0.076 m, flange -> WAM wrist centre 0.060 m
 REACHES_M = (None, 0.65, 0.75, WAM_REACH_M)  # None: no arm
@@ -111,6 +113,11 @@ def apply_rules(jobs, results, heights: np.ndarray, reach: np.ndarray, clearance
 def within(t: dict) -> bool:
     """All four of the paper's counts matched within WITHIN (relative)."""
     return all(abs(t[k] - v) <= WITHIN * v for k, v in PAPER.items())
+
+
+def worst_error(t: dict) -> float:
+    """The largest relative difference of the four counts from the paper's."""
+    return max(abs(t[k] - v) / v for k, v in PAPER.items())
 
 
 def label(factor: str, value) -> str:
@@ -193,6 +200,10 @@ def run(args) -> dict:
              "the simulator's clearance rule):\n\n" + common.markdown_table(cols, [line(default)]) if default else "")
           + f"\nCombinations within 10 % of all four of the paper's numbers at once: **{len(hits)} of {len(combos)}**"
           + (":\n\n" + common.markdown_table(cols, [line(c) for c in hits]) if hits else ".\n")
+          + "\nNearest to the paper (the smallest largest relative difference of the four counts):\n\n"
+          + common.markdown_table(cols + ["largest difference"],
+                                  [line(c) + [f"{100 * worst_error(c['t']):.0f} %"]
+                                   for c in sorted(combos, key=lambda c: worst_error(c["t"]))[:3]])
           + "\nSensitivity: each count at every level of one factor with the others at the default, and the "
             "range of the factor's main effect (the mean over all other combinations):\n\n"
           + common.markdown_table(["count", "factor", "at the default of the others", "main-effect range"],
