@@ -213,7 +213,7 @@ def run(args) -> dict:
             lows, highs = zip(*(stats.wilson(k, n) for k, n in zip(ks, ns)))
             rate = np.array(ks) / np.array(ns)
             line = ax.errorbar(np.array(args.distances_cm) + 0.04 * len(ax.lines), 100 * rate,
-                               yerr=[100 * (rate - np.array(lows)), 100 * (np.array(highs) - rate)],
+                               yerr=np.clip([100 * (rate - np.array(lows)), 100 * (np.array(highs) - rate)], 0, None),
                                fmt="o-" if "(c)" not in label else "s:", capsize=3, label=label)
             del line
         ax.set(xlabel="position error [cm]", ylabel="force closure, held-out [%]", ylim=(-5, 105),
