@@ -1,6 +1,6 @@
 """The statistics the experiments report: Wilson intervals of a success rate, Newcombe's interval of
-a difference of two rates, and exact one-sided tests of "A succeeds more often than B" for paired
-(McNemar) and unpaired (Fisher) trials. Plain functions of counts; scipy is imported inside."""
+a difference of two rates, the exact one-sided McNemar test of "A succeeds more often than B" on paired
+trials and Cohen's h. Plain functions of counts; scipy is imported inside."""
 from __future__ import annotations
 
 import math
@@ -46,15 +46,6 @@ def mcnemar_greater(a_only: int, b_only: int) -> float:
     if a + b == 0:
         return 1.0
     return float(binomtest(a, a + b, 0.5, alternative="greater").pvalue)
-
-
-def fisher_greater(k1: int, n1: int, k2: int, n2: int) -> float:
-    """One-sided Fisher exact p value of "rate 1 > rate 2" for independent trials."""
-    from scipy.stats import fisher_exact
-
-    n1, n2 = _count("n1", n1), _count("n2", n2)
-    k1, k2 = _count("k1", k1, n1), _count("k2", k2, n2)
-    return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]], alternative="greater")[1])
 
 
 def cohens_h(p1: float, p2: float) -> float:

@@ -105,7 +105,7 @@ def table(results: dict, csvs: dict) -> list[list[str]]:
                 parts.append(f"coupling {key}: {100 * t['difference']:+.0f} points [{100 * t['low']:+.0f}, "
                              f"{100 * t['high']:+.0f}], p = {t['p']:.3g}")
         n = sum(holds.values())
-        verdict = REPRODUCED if holds and n == len(holds) else (PARTLY if n else NOT)
+        verdict = REPRODUCED if set(SAME_COUPLING) <= set(holds) and n == len(holds) else (PARTLY if n else NOT)
         rows.append(["Fig. 9: dynamic simulation with the controller significantly better than kinematic", verdict,
                      "held-out, dynamic pick vs kinematic pick: " + "; ".join(parts), "Fig. 9 on held-out trials"])
     fixed = results.get(steps.FIG10)
