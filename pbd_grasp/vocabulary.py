@@ -18,6 +18,7 @@ import numpy as np
 TICK_S = 0.001  # one step of the simulator and of the 1 kHz control loop [s]
 TICK_NS = 1_000_000  # the same in nanoseconds
 NS_PER_S = 1_000_000_000
+S_PER_NS = 1e-9  # seconds [s] of one nanosecond: `ns * S_PER_NS` is a duration in seconds
 
 
 def stamp_ns(stamp) -> int:
@@ -27,12 +28,17 @@ def stamp_ns(stamp) -> int:
 
 def stamp_s(stamp) -> float:
     """Seconds [s] of a builtin_interfaces/Time (any object with `sec` and `nanosec`)."""
-    return stamp.sec + stamp.nanosec * 1e-9
+    return stamp.sec + stamp.nanosec * S_PER_NS
 
 
 def set_stamp(stamp, ns: int) -> None:
     """Write `ns` [ns] into a builtin_interfaces/Time in place (sec, nanosec)."""
     stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+
+
+def ns_of_s(seconds: float) -> int:
+    """The nearest whole nanosecond [ns] of `seconds` [s]."""
+    return int(round(seconds * NS_PER_S))
 
 
 def tick_of_ns(ns: int) -> int:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import yaml
 
+from pbd_grasp.vocabulary import NS_PER_S
+
 METADATA_FILE = "metadata.yaml"
 VERSION = 9
 
@@ -20,7 +22,7 @@ class MetadataError(ValueError):
 
 
 def _duration(ns: int) -> dict:
-    sec, nsec = divmod(int(ns), 1_000_000_000)
+    sec, nsec = divmod(int(ns), NS_PER_S)
     return {"sec": sec, "nsec": nsec}
 
 

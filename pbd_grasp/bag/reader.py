@@ -13,6 +13,8 @@ from typing import Iterator
 import yaml
 from mcap.records import Channel, Message, Schema
 
+from pbd_grasp.vocabulary import S_PER_NS
+
 from .mcapfile import BagError, check_regular, iter_records
 from .metadata import (
     METADATA_FILE,
@@ -166,8 +168,8 @@ class BagReader:
         said = (self.metadata.starting_time_ns, self.metadata.duration_ns)
         if said != span(infos):
             raise MetadataError(
-                f"{self.path}: metadata.yaml says the bag starts at {said[0]} ns and lasts {said[1] * 1e-9:.9g} s, "
-                f"its files start at {span(infos)[0]} ns and last {span(infos)[1] * 1e-9:.9g} s; rebuild it with "
+                f"{self.path}: metadata.yaml says the bag starts at {said[0]} ns and lasts {said[1] * S_PER_NS:.9g} s, "
+                f"its files start at {span(infos)[0]} ns and last {span(infos)[1] * S_PER_NS:.9g} s; rebuild it with "
                 "`pbd-grasp recover`")
         return counts
 

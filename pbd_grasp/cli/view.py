@@ -31,7 +31,7 @@ def frame(bag: Path, time_s: float | None) -> dict:
 
     from pbd_grasp.viz.demo_outputs import open_bag
     from pbd_grasp.viz.markers import ADD
-    from pbd_grasp.vocabulary import stamp_ns
+    from pbd_grasp.vocabulary import S_PER_NS, stamp_ns
 
     shown: dict = {}
     chosen, image, target, stamp, first = None, None, "", 0.0, None
@@ -46,7 +46,7 @@ def frame(bag: Path, time_s: float | None) -> dict:
                 image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
             elif msg.markers:
                 episode = any(m.ns == "plan/approach" for m in msg.markers)
-                t = stamp_ns(msg.markers[0].header.stamp) * 1e-9
+                t = stamp_ns(msg.markers[0].header.stamp) * S_PER_NS
                 if episode and first is None:
                     first = t
                 t -= first or 0.0

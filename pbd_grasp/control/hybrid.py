@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pbd_grasp.control.params import ControllerParams
+from pbd_grasp.control.params import PAPER_FORCE_N, ControllerParams
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED, WATCHDOG
 
@@ -40,7 +40,7 @@ class Setpoints:
     """
 
     spread_rad: float
-    force_n: float = 5.0
+    force_n: float = PAPER_FORCE_N
     centering_rad: float = 0.0
     stability_rad: float = 0.0
 

@@ -21,6 +21,10 @@ PAPER_T = np.array(
     ]
 )
 
+# The grasp force set-point of the paper's experiments (section 5.1: 5 N) [N]: the default of a plan,
+# of the controller's set-points and of hybrid_controller's default_force_setpoint_n.
+PAPER_FORCE_N = 5.0
+
 WATCHDOG_ACTIONS = ("hold", "open")
 
 

@@ -24,10 +24,12 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, JointState
 
 from pbd_grasp.infra import cdr
+from pbd_grasp.ros.matching import wait_acked, wait_matched
 from pbd_grasp.ros.qos import CAMERA, LOCKSTEP
 from pbd_grasp.vocabulary import JOINT_NAMES, NS_PER_S
 
 IMAGE_BYTES = 480 * 1920  # 640 x 480 rgb8
+MATCH_S = 30.0  # the recorder up and matched [s]
 
 
 def main() -> int:
@@ -37,12 +39,8 @@ def main() -> int:
     small = [node.create_publisher(JointState, f"/bench/state_{i}", LOCKSTEP) for i in range(n_topics)]
     camera = node.create_publisher(Image, "/bench/image", CAMERA) if image_hz > 0 else None
     pubs = small + ([camera] if camera else [])
-    deadline = time.monotonic() + 30.0
-    while any(p.get_subscription_count() == 0 for p in pubs):
-        if time.monotonic() > deadline:
-            raise SystemExit("bench traffic: no subscriber after 30 s")
-        time.sleep(0.02)
-    time.sleep(0.5)
+    if wait_matched(pubs, MATCH_S):
+        raise SystemExit(f"bench traffic: no subscriber after {MATCH_S:g} s")
     state = cdr.joint_state(JOINT_NAMES)
     positions = [0.1] * len(JOINT_NAMES)
     image = serialize_message(Image(height=480, width=640, encoding="rgb8", step=1920, data=bytes(IMAGE_BYTES)))
@@ -51,15 +49,19 @@ def main() -> int:
     sent = {p.topic_name: 0 for p in pubs}
     start = time.perf_counter()
     k = image_k = 0
+    unconfirmed = True
     while (now := time.perf_counter() - start) < seconds:
         while k <= now * rate_hz:  # catch up: never skip a tick
-            data = state.pack(divmod(int((start + k / rate_hz) * 1e9), NS_PER_S), positions)
+            data = state.pack(divmod(int((start + k / rate_hz) * NS_PER_S), NS_PER_S), positions)
             for pub in small:
                 pub.publish(data)
             k += 1
         if camera is not None and image_k <= now * image_hz:
             camera.publish(image_header + rng.bytes(IMAGE_BYTES))
             image_k += 1
+        if unconfirmed:  # the first messages: held by the recorder (which has matched every writer by then)
+            wait_acked(pubs, MATCH_S)
+            unconfirmed = False
         time.sleep(0.0002)
     for pub in small:
         sent[pub.topic_name] = k

@@ -34,6 +34,9 @@ RECORDER_NODES = ("recorder", "rosbag2_recorder")  # node names of recorders (th
 # How long a command looks for another cell's nodes before it starts its own [s]: on localhost a node
 # is seen within ~0.2 s on a quiet machine; this leaves room for a busy one.
 DISCOVERY_S = 2.0
+# How long a command waits for the node processes it started to be up: on the graph, their services
+# offered, their topics subscribed (a node loads its model or scene first) [s].
+START_S = 60.0
 
 
 class GraphTimeout(TimeoutError):

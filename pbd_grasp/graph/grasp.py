@@ -20,14 +20,13 @@ from pathlib import Path
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
-from pbd_grasp.graph.client import private_client, shared_client
+from pbd_grasp.graph.client import START_S, private_client, shared_client
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
 NODES = SIDES["robot"]
-START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
 MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]

@@ -10,6 +10,7 @@ import time
 
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan
 
+from pbd_grasp.control.params import PAPER_FORCE_N
 from pbd_grasp.graph.client import GraphClient, GraphTimeout
 from pbd_grasp.lane.lockstep import SPIN_S
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
@@ -64,7 +65,8 @@ class LockstepPeer:
         self.client.wait_for_subscribers({"/hand/joint_states": 1, "/hand/tactile": 1, "/hand/episode": 1},
                                          timeout_s)
 
-    def start_episode(self, plan_id: str, preshape_rad, force_n: float = 5.0, duration_s: float = EPISODE_S) -> None:
+    def start_episode(self, plan_id: str, preshape_rad, force_n: float = PAPER_FORCE_N,
+                      duration_s: float = EPISODE_S) -> None:
         """Publish a rice-box wrap plan on /hand/episode and wait until the controller reports it."""
         self.plan_id, self.command = plan_id, None
         scheme = GraspScheme("wrap", POWER, tuple(preshape_rad), force_setpoint_n=force_n, duration_s=duration_s)

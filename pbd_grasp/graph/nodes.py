@@ -11,10 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pbd_grasp.graph.client import shared_client
+from pbd_grasp.graph.client import START_S, shared_client
 from pbd_grasp.graph.processes import Launcher, discovery
 
-START_S = 60.0  # node processes up and on the graph [s]
 WATCH_S = 1.0  # spin period while serving [s]
 
 

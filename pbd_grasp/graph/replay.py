@@ -17,18 +17,18 @@ from pathlib import Path
 from pbd_grasp_msgs.msg import DemonstrationEvent, GraspPlan
 
 from pbd_grasp.bag import open_checked
-from pbd_grasp.graph.client import GraphClient
+from pbd_grasp.graph.client import START_S, GraphClient
 from pbd_grasp.graph.processes import Launcher, ProcessWatch
 from pbd_grasp.robot import limits
 from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.viz.demo_outputs import open_bag
+from pbd_grasp.vocabulary import S_PER_NS
 
 REPLAYED_TOPICS = ("/glove/joint_states", "/glove/tracker/wrist", "/camera/image_raw", "/camera/camera_info",
                    "/demo/phase")
 RECOGNITION_NODES = ("object_recognizer", "grasp_classifier", "grasp_mapper")
 POSE_TOLERANCE_M = 0.005
 ANGLE_TOLERANCE_RAD = math.radians(2.0)
-START_S = 60.0  # the recognition nodes up [s]
 MARGIN_S = 60.0  # beyond the bag's duration / rate: subscribers matched, the last recognition [s]
 AFTER_PLAYER_S = 15.0  # once the player has finished, the recognitions come within this [s]
 
@@ -111,7 +111,7 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
     checked = open_checked(bag)
     report = ReplayReport(str(bag), recorded_recognition(bag))
     limits.bounded("rate", rate, 1e-3, 1e3)
-    deadline_s = min(timeout_s or checked.metadata.duration_ns * 1e-9 / rate + MARGIN_S, limits.MAX_WAIT_S)
+    deadline_s = min(timeout_s or checked.metadata.duration_ns * S_PER_NS / rate + MARGIN_S, limits.MAX_WAIT_S)
     started = time.monotonic()
     with Launcher(Path(out_dir) / "logs") as launcher:
         with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:

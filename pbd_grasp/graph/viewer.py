@@ -15,6 +15,8 @@ import time
 from pbd_grasp.graph.processes import Launcher, NodeProcess
 from pbd_grasp.infra import procfs
 
+POLL_S = 0.2  # between two looks at the bridge's port and the client's log [s]
+
 
 def free_port() -> int:
     """A TCP port free on localhost now."""
@@ -59,8 +61,9 @@ class LiveViewer:
         until the bridge listens); returns how many."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            if self.client.poll() is not None:  # the bridge did not listen yet: connect again
-                time.sleep(0.5)
+            if self.client.poll() is not None:  # the bridge did not listen yet: connect again once it does
+                while not procfs.listening(self.port) and time.monotonic() < deadline:
+                    time.sleep(POLL_S)
                 self.client = subprocess.Popen(self.client.args, stdout=self._log, stderr=subprocess.STDOUT,
                                                env=self._env)
             counts = [int(line.split()[1]) for line in self._log_path.read_text().splitlines()
@@ -68,7 +71,7 @@ class LiveViewer:
             self.subscribed = max(counts, default=0)
             if self.subscribed >= topics:
                 return self.subscribed
-            time.sleep(0.2)
+            time.sleep(POLL_S)
         raise TimeoutError(f"the Foxglove client subscribed to {self.subscribed} of {topics} topics "
                            f"within {timeout_s} s")
 

@@ -1,4 +1,5 @@
-"""What Linux's /proc says about a process: state, parent, CPU time, memory, descriptors, children.
+"""What Linux's /proc says about a process: state, parent, CPU time, memory, descriptors, children; and
+whether a TCP port of this network namespace listens.
 
 Every function raises OSError when the process is gone (except `children` and `alive`, which skip it).
 """
@@ -6,6 +7,22 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+
+_TCP_LISTEN = "0A"  # the `st` column of /proc/net/tcp for a listening socket
+
+
+def listening(port: int) -> bool:
+    """Whether a TCP socket (IPv4 or IPv6, any address) listens on `port` in this network namespace."""
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            rows = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            local, state = row.split()[1], row.split()[3]
+            if state == _TCP_LISTEN and int(local.rsplit(":", 1)[1], 16) == port:
+                return True
+    return False
 
 
 def stat_fields(pid: int) -> list[str]:

@@ -29,6 +29,7 @@ from pbd_grasp.vocabulary import (
     JOINT_NAMES,
     NS_PER_S,
     PAD_NAMES,
+    S_PER_NS,
     SETTLED,
     TICK_S,
     WATCHDOG,
@@ -188,7 +189,7 @@ class ControllerEpisodes:
         pairing = self.pairing
         self._q[:] = pairing.q
         self._tactile[:] = pairing.tactile
-        self._time_s = pairing.stamp_ns * 1e-9
+        self._time_s = pairing.stamp_ns * S_PER_NS
         start = time.perf_counter()
         self._cmd = self.law.update(self._q, self._tactile, self._time_s, start)
         self._update_s[self._n_updates % TIMING_WINDOW] = time.perf_counter() - start

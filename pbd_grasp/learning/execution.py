@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.control.params import PAPER_FORCE_N
 from pbd_grasp.learning.early_stop import EarlyStop
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
@@ -25,7 +26,7 @@ WATCH_EVERY_TICKS = 10  # run_episode's watch is called every this many ticks (1
 
 
 def controller_setup(plan: PlannedGrasp, base: ControllerParams,
-                     default_force_n: float = 5.0) -> tuple[ControllerParams, Setpoints]:
+                     default_force_n: float = PAPER_FORCE_N) -> tuple[ControllerParams, Setpoints]:
     """Parameters (the scheme's gains unless all 0) and set-points (the scheme's force set-point
     unless 0, then `default_force_n` [N]) of a plan's episode.
 

@@ -10,7 +10,6 @@ use_sim_time) at their nominal times; a late timer catches up, so no sample is l
 from __future__ import annotations
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from pbd_grasp_msgs.srv import StartDemonstration
@@ -23,18 +22,12 @@ from pbd_grasp.parameters import section
 from pbd_grasp.parameters.glove import SCHEMA
 from pbd_grasp.robot import limits
 from pbd_grasp.ros.cell_node import CellNode, run_node
-from pbd_grasp.ros.messages import table_pose
+from pbd_grasp.ros.messages import table_pose, time_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import EVENTS, STREAM
-from pbd_grasp.vocabulary import set_stamp
+from pbd_grasp.vocabulary import NS_PER_S, S_PER_NS, ns_of_s
 
 _MAX_CATCH_UP = 50  # samples published per timer call at most (a stalled machine catches up gradually)
-
-
-def _time_msg(ns: int) -> Time:
-    stamp = Time()
-    set_stamp(stamp, ns)
-    return stamp
 
 
 class GloveNode(CellNode):
@@ -85,7 +78,7 @@ class GloveNode(CellNode):
         self._count += 1
         self._demo, self._next = demo, 0
         # A new person puts the glove on: their resting hand streams for a while first.
-        settle_ns = 0 if demonstrator == self.idle_demonstrator else int(self.p["settle_s"] * 1e9)
+        settle_ns = 0 if demonstrator == self.idle_demonstrator else int(self.p["settle_s"] * NS_PER_S)
         self.idle_demonstrator = demonstrator
         self._demo_start_ns = max(self.get_clock().now().nanoseconds, self._last_ns + 1) + settle_ns
         demo_id = f"glove-{self._count}-{demo.grasp_type}-{demo.object_name}-d{demonstrator}-s{demo.seed}"
@@ -93,13 +86,13 @@ class GloveNode(CellNode):
             demonstration_id=demo_id, grasp_type=demo.grasp_type, cutkosky_number=demo.cutkosky_number,
             confidence=1.0, class_names=list(GRASP_NAMES),
             class_scores=[float(g == demo.grasp_type) for g in GRASP_NAMES],
-            grasp_start=_time_msg(self._demo_start_ns + int(demo.grasp_start_s * 1e9)),
-            grasp_end=_time_msg(self._demo_start_ns + int(demo.grasp_end_s * 1e9))))
+            grasp_start=time_msg(self._demo_start_ns + int(demo.grasp_start_s * NS_PER_S)),
+            grasp_end=time_msg(self._demo_start_ns + int(demo.grasp_end_s * NS_PER_S))))
         self.get_logger().info(f"demonstration {demo_id}: {demo.duration_s:.2f} s, "
                                f"{len(demo.time_s)} samples")
         response.accepted, response.message = True, "streaming"
         response.demonstration_id = demo_id
-        response.duration = demo.duration_s + settle_ns * 1e-9
+        response.duration = demo.duration_s + settle_ns * S_PER_NS
         return response
 
     def _on_timer(self) -> None:
@@ -114,7 +107,7 @@ class GloveNode(CellNode):
             if self._next >= len(demo.time_s):
                 self._demo = None
                 return
-            stamp_ns = self._demo_start_ns + int(round(demo.time_s[self._next] * 1e9))
+            stamp_ns = self._demo_start_ns + ns_of_s(demo.time_s[self._next])
             if stamp_ns > now_ns:
                 return
             i = self._next
@@ -122,7 +115,7 @@ class GloveNode(CellNode):
             self._next += 1
 
     def _publish(self, stamp_ns: int, joints, pos, quat) -> None:
-        stamp = _time_msg(stamp_ns)
+        stamp = time_msg(stamp_ns)
         js = JointState(name=list(SENSOR_NAMES), position=joints.tolist())
         js.header.stamp, js.header.frame_id = stamp, self.p["frame_id"]
         pose = PoseStamped()

@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from sensor_msgs.msg import JointState
@@ -26,17 +25,12 @@ from pbd_grasp.parameters import section
 from pbd_grasp.parameters.grasp_classifier import SCHEMA
 from pbd_grasp.robot import limits
 from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, run_node
+from pbd_grasp.ros.messages import time_msg
 from pbd_grasp.ros.parameters import declare
 from pbd_grasp.ros.qos import LATCHED, STREAM, reader
-from pbd_grasp.vocabulary import set_stamp, stamp_s
+from pbd_grasp.vocabulary import ns_of_s, stamp_s
 
 _NO_POSE = np.full(4, np.nan)
-
-
-def _time_msg(seconds: float) -> Time:
-    stamp = Time()
-    set_stamp(stamp, int(round(seconds * 1e9)))
-    return stamp
 
 
 class GraspClassifierNode(CellNode):
@@ -95,11 +89,11 @@ class GraspClassifierNode(CellNode):
             return
         self._count += 1
         out = HumanGrasp(
-            demonstration_id=f"grasp-{int(round(segment.start_s * 1e9))}",
+            demonstration_id=f"grasp-{ns_of_s(segment.start_s)}",
             grasp_type=prediction.grasp_type, cutkosky_number=prediction.cutkosky_number,
             confidence=prediction.confidence, class_names=list(prediction.class_names),
-            class_scores=prediction.scores.tolist(), grasp_start=_time_msg(segment.grasp_start_s),
-            grasp_end=_time_msg(segment.grasp_end_s))
+            class_scores=prediction.scores.tolist(), grasp_start=time_msg(ns_of_s(segment.grasp_start_s)),
+            grasp_end=time_msg(ns_of_s(segment.grasp_end_s)))
         out.header.stamp = msg.header.stamp
         out.header.frame_id = msg.header.frame_id
         self.pub.publish(out)

@@ -31,7 +31,7 @@ from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, MARKERS, reader
 from pbd_grasp.vision import Recognizer, RfchModel, which_moved
 from pbd_grasp.viz.cdr import encode_marker_array
 from pbd_grasp.viz.markers import MarkerStream, detection_markers
-from pbd_grasp.vocabulary import stamp_ns
+from pbd_grasp.vocabulary import S_PER_NS, stamp_ns
 
 SNAPSHOTS = (DemoPhase.BEFORE, DemoPhase.AFTER, "")
 
@@ -97,7 +97,7 @@ class ObjectRecognizerNode(CellNode):
         if malformed:
             self._errors.error(f"demonstration phase {msg.phase!r} dropped: {malformed}")
             return
-        ahead_s = (stamp_ns(msg.header.stamp) - self.get_clock().now().nanoseconds) * 1e-9
+        ahead_s = (stamp_ns(msg.header.stamp) - self.get_clock().now().nanoseconds) * S_PER_NS
         if ahead_s > self.p["max_phase_ahead_s"]:
             self._errors.error(f"demonstration phase {msg.phase!r} dropped: stamped {ahead_s:.1f} s in the "
                                f"future (more than max_phase_ahead_s = {self.p['max_phase_ahead_s']} s), so no "

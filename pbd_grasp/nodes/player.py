@@ -21,13 +21,15 @@ from pbd_grasp.parameters import ParameterError
 from pbd_grasp.parameters.player import SCHEMA
 from pbd_grasp.ros.cell_node import CellNode, StopRequest, init_ros
 from pbd_grasp.ros.discovery import matching_qos, message_class
+from pbd_grasp.ros.matching import wait_acked, wait_matched
 from pbd_grasp.ros.parameters import declare
-from pbd_grasp.vocabulary import set_stamp
+from pbd_grasp.vocabulary import NS_PER_S, set_stamp
 
 MAX_SLEEP_S = 0.05  # longest single sleep while waiting, so that a stop request is seen quickly [s]
-# A publisher sees its subscriber a moment before the subscriber has matched the publisher; what is
-# published in between can be missed by a volatile subscriber. Wait this long after both are seen [s].
-MATCH_SETTLE_S = 0.5
+# A publisher sees its subscriber a moment before the subscriber has matched the publisher; a reliable
+# publisher keeps what it publishes in between, so the first message on each topic is confirmed by its
+# readers' acknowledgement (pbd_grasp.ros.matching) within this [s] before the next is played.
+CONFIRM_S = 5.0
 ACK_TIMEOUT_S = 10.0  # at the end, wait at most this for subscribers to acknowledge [s]: longer than
 # Fast DDS's 3-s heartbeat period, so that a reader that matched late still gets everything resent
 
@@ -43,6 +45,7 @@ class Player(CellNode):
         self.reader = open_checked(p["bag"])
         wanted = TopicFilter.create(p["topics"], p["include_regex"], p["exclude_regex"])
         self.publishers_by_topic = {}
+        self._unconfirmed: set[str] = set()  # topics whose first message waits for its readers' acknowledgement
         for topic in self.reader.metadata.topics:
             if not wanted(topic.name):
                 continue
@@ -61,14 +64,14 @@ class Player(CellNode):
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if p["clock_hz"] > 0 else None
 
     def _wait_for_subscribers(self, stop: StopRequest) -> None:
-        deadline = time.monotonic() + self.params["wait_for_subscribers_s"]
-        while not stop and time.monotonic() < deadline:
-            missing = [t for t, pub in self.publishers_by_topic.items() if pub.get_subscription_count() == 0]
-            if not missing:
-                time.sleep(MATCH_SETTLE_S)
-                return
-            time.sleep(0.02)
-        if self.params["wait_for_subscribers_s"] > 0 and not stop:
+        """Until every played topic's publisher has matched a reader (wait_for_subscribers_s at most);
+        the first message of each topic that has is then confirmed (self._unconfirmed)."""
+        if self.params["wait_for_subscribers_s"] <= 0:
+            return
+        missing = wait_matched(self.publishers_by_topic.values(), self.params["wait_for_subscribers_s"],
+                               stop=lambda: bool(stop))
+        self._unconfirmed = set(self.publishers_by_topic) - set(missing)
+        if missing and not stop:
             self.get_logger().warning(f"playing although these topics have no subscriber: {missing}")
 
     def play(self, stop: StopRequest) -> None:
@@ -77,7 +80,7 @@ class Player(CellNode):
         while not stop and time.monotonic() < deadline:
             time.sleep(min(MAX_SLEEP_S, max(0.0, deadline - time.monotonic())))
         self._wait_for_subscribers(stop)
-        start_ns = self.reader.metadata.starting_time_ns + int(self.params["start_offset_s"] * 1e9)
+        start_ns = self.reader.metadata.starting_time_ns + int(self.params["start_offset_s"] * NS_PER_S)
         self.get_logger().info(f"Playing {self.reader.path} ({len(self.publishers_by_topic)} topics, "
                                f"rate {self.params['rate']})")
         while not stop:
@@ -93,7 +96,7 @@ class Player(CellNode):
     def _play_once(self, start_ns: int, stop: StopRequest) -> None:
         rate = self.params["rate"]
         wall0 = time.monotonic_ns()
-        clock_period_ns = int(1e9 / self.params["clock_hz"]) if self.clock_pub else 0
+        clock_period_ns = int(NS_PER_S / self.params["clock_hz"]) if self.clock_pub else 0
         next_clock = wall0
         for msg in self.reader.messages(set(self.publishers_by_topic), start_ns):
             due = wall0 + int((msg.log_time_ns - start_ns) / rate)
@@ -105,10 +108,14 @@ class Player(CellNode):
                 if now >= due:
                     break
                 wake = min(due, next_clock) if self.clock_pub else due
-                time.sleep(min(MAX_SLEEP_S, max(0, wake - now) / 1e9))
+                time.sleep(min(MAX_SLEEP_S, max(0, wake - now) / NS_PER_S))
             if stop:
                 return
-            self.publishers_by_topic[msg.topic].publish(msg.data)
+            publisher = self.publishers_by_topic[msg.topic]
+            publisher.publish(msg.data)
+            if msg.topic in self._unconfirmed:
+                self._unconfirmed.discard(msg.topic)
+                wait_acked([publisher], CONFIRM_S)
 
     def _publish_clock(self, bag_time_ns: int) -> None:
         msg = Clock()

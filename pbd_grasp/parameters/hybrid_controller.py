@@ -3,7 +3,7 @@
 The law's parameters are those of pbd_grasp.control.ControllerParams (same names and defaults); the
 check across them builds one, so a singular T is refused like a negative gain.
 """
-from pbd_grasp.control.params import WATCHDOG_ACTIONS, ControllerParams
+from pbd_grasp.control.params import PAPER_FORCE_N, WATCHDOG_ACTIONS, ControllerParams
 from pbd_grasp.lane.lockstep import SPIN_S
 from pbd_grasp.parameters import Parameter, Schema
 from pbd_grasp.parameters.lane import REALTIME
@@ -50,8 +50,8 @@ SCHEMA = Schema("hybrid_controller", [
     _law("watchdog_s", "no fresh state this long (wall clock) -> safe command", "s", 0.0, 10.0, open_low=True),
     _law("watchdog_action", "safe command: hold the last one or open the fingers", choices=WATCHDOG_ACTIONS),
     _law("open_torque_nm", "finger torque of the 'open' safe command", "N m", 0.0, 10.0),
-    Parameter("default_force_setpoint_n", 5.0, "grasp force of a plan whose force_setpoint is 0 (paper: 5 N)"
-              + NEXT_EPISODE, "N", 0.0, limits.MAX_FORCE_SETPOINT_N, open_low=True, dynamic=True),
+    Parameter("default_force_setpoint_n", PAPER_FORCE_N, "grasp force of a plan whose force_setpoint is 0 "
+              "(paper: 5 N)" + NEXT_EPISODE, "N", 0.0, limits.MAX_FORCE_SETPOINT_N, open_low=True, dynamic=True),
     Parameter("status_rate_hz", 10.0, "rate of /controller/status and /diagnostics", "Hz", 0.0, 100.0,
               open_low=True, dynamic=True),
     *REALTIME,

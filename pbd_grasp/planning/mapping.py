@@ -20,6 +20,7 @@ from typing import Callable
 
 import yaml
 
+from pbd_grasp.control.params import PAPER_FORCE_N
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.robot import limits
@@ -60,7 +61,7 @@ class GraspScheme:
     preshape_rad: tuple[float, float, float, float]
     retractions: int = 0
     retraction_distance_m: float = 0.0
-    force_setpoint_n: float = 5.0
+    force_setpoint_n: float = PAPER_FORCE_N
     gains: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     duration_s: float = 5.0
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import re
 
-from pbd_grasp.vocabulary import Approach, TablePose
+from pbd_grasp.vocabulary import NS_PER_S, Approach, TablePose
 
 # The table top (models/scene/cell.xml): half size in x and y of the table frame [m].
 TABLE_HALF_EXTENT_M = (0.6, 0.4)
@@ -84,7 +84,7 @@ def stamp(stamp) -> str:
 
 def stamp_parts(sec: int, nanosec: int) -> str:
     """`stamp` of a time stamp given as its two fields [s], [ns]."""
-    if not 0 <= nanosec < 1_000_000_000:
+    if not 0 <= nanosec < NS_PER_S:
         return f"time stamp {sec} s {nanosec} ns is malformed (nanosec must be < 1e9)"
     return ""
 

@@ -13,12 +13,12 @@ import signal
 import time
 
 import rclpy
-from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from pbd_grasp.lane import realtime
+from pbd_grasp.ros.matching import wait_acked
 
 PUBLISHED_PREFIX = "PUBLISHED "
 # Longest wait at shutdown for subscribers to acknowledge the node's last messages, all publishers [s].
@@ -69,12 +69,7 @@ class CellNode(Node):
         """Wait (timeout_s in all) until every matched reliable subscriber has acknowledged what this
         node sent, so that the last messages of a stopping node still reach a recorder. Needs a live
         context: call it before rclpy shuts down. True when everything was acknowledged in time."""
-        deadline = time.monotonic() + timeout_s
-        for publisher in self._counted:
-            left = deadline - time.monotonic()
-            if publisher.count and not publisher.wait_for_all_acked(Duration(nanoseconds=int(max(left, 0) * 1e9))):
-                return False
-        return True
+        return not wait_acked([p for p in self._counted if p.count], timeout_s)
 
     def serve(self, srv_type, name: str, callback, field: str = "success"):
         """A service whose callback refuses a request by raising ValueError: the response then answers

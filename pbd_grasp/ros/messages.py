@@ -9,6 +9,7 @@ its camera model, `diagnostics_msg` the /diagnostics array of a node's key-value
 from __future__ import annotations
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from pbd_grasp_msgs.msg import ApproachVector, Contact, ControllerStatus, GraspPlan, GraspResult
@@ -23,6 +24,13 @@ from pbd_grasp.vocabulary import POWER, TICK_NS, Approach, ObjectPlacement, Tabl
 HARDWARE_ID = "barrett_hand_sim"  # /diagnostics hardware_id of the cell's hand
 
 DEFAULT_DURATION_S = 5.0  # a GraspPlan with duration 0 runs the paper's 5-s episode [s]
+
+
+def time_msg(ns: int) -> Time:
+    """A builtin_interfaces/Time of `ns` [ns]."""
+    stamp = Time()
+    set_stamp(stamp, ns)
+    return stamp
 
 
 def table_pose(msg) -> TablePose:

@@ -15,6 +15,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from pbd_grasp.vocabulary import NS_PER_S
+
 # rclpy versions whose internals were checked (rclpy's package.xml version, ROS 2 Jazzy).
 SUPPORTED = re.compile(r"7\.1\.\d+$")
 
@@ -56,7 +58,7 @@ def wait(ws, context, subscriptions, timeout_s: float) -> None:
         ws.clear_entities()
         for sub in subscriptions:
             ws.add_subscription(sub.handle)
-        ws.wait(int(timeout_s * 1e9))
+        ws.wait(int(timeout_s * NS_PER_S))
 
 
 def take(subscription):

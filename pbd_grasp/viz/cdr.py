@@ -18,6 +18,7 @@ import numpy as np
 
 from pbd_grasp.infra.cdr import ENCAPSULATION, Writer
 from pbd_grasp.viz.markers import FRAME, MarkerSpec
+from pbd_grasp.vocabulary import NS_PER_S
 
 _STAMP = struct.Struct("<iI")
 _BODY = struct.Struct("<10d4f")  # pose (7), scale (3) [float64], colour (4) [float32]
@@ -70,7 +71,7 @@ def encode_marker_array(markers: list[MarkerSpec], frame: str = FRAME) -> bytes:
         if pad:
             parts.append(b"\x00" * pad)
             offset += pad
-        parts.append(_STAMP.pack(*divmod(int(m.stamp_ns), 1_000_000_000)))
+        parts.append(_STAMP.pack(*divmod(int(m.stamp_ns), NS_PER_S)))
         head = _head(frame, m.ns, int(m.id), int(m.type), int(m.action), (offset + 8) % 8)
         parts.append(head)
         parts.append(_BODY.pack(*m.pose, *m.scale, *m.rgba))

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.viz.plots import plot_grasp_log
-from pbd_grasp.vocabulary import ACTUATED_JOINTS, stamp_ns
+from pbd_grasp.vocabulary import ACTUATED_JOINTS, S_PER_NS, stamp_ns
 
 
 def open_bag(bag: Path):
@@ -58,10 +58,10 @@ def grasp_log(bag: Path) -> dict[str, np.ndarray]:
     stamps = sorted(set(joints) & set(pads))
     status.sort()
     return {
-        "time_s": np.array(stamps, dtype=float) * 1e-9,
+        "time_s": np.array(stamps, dtype=float) * S_PER_NS,
         "q_rad": np.array([joints[s] for s in stamps]).reshape(-1, 4),
         "tactile_n": np.array([pads[s] for s in stamps]).reshape(-1, 3),
-        "status_time_s": np.array([s[0] for s in status], dtype=float) * 1e-9,
+        "status_time_s": np.array([s[0] for s in status], dtype=float) * S_PER_NS,
         "grasp_force_n": np.array([s[1] for s in status], dtype=float),
         "force_setpoint_n": np.array([s[2] for s in status], dtype=float),
     }

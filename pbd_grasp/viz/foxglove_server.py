@@ -18,6 +18,7 @@ import foxglove
 from foxglove import Channel, Schema
 
 from pbd_grasp.bag.definitions import full_definition
+from pbd_grasp.vocabulary import NS_PER_S
 
 SUBPROTOCOL = "foxglove.sdk.v1"  # what clients ask for (the SDK also speaks foxglove.sdk.v1.1)
 
@@ -52,7 +53,7 @@ class FoxgloveServer:
                  wake: Callable[[], None] = lambda: None, name: str = "pbd_grasp") -> None:
         self._events: queue.SimpleQueue = queue.SimpleQueue()
         self._context = foxglove.Context()
-        self._min_gap_ns = int(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
+        self._min_gap_ns = int(NS_PER_S / max_rate_hz) if max_rate_hz > 0 else 0
         self._channels: dict[str, Channel] = {}
         self._last_ns: dict[str, int] = {}
         self._clients: dict[str, set[int]] = {}

@@ -12,6 +12,7 @@ from sensor_msgs.msg import JointState
 from pbd_grasp.glove.demonstration import generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import SENSOR_NAMES
+from pbd_grasp.ros.matching import wait_acked, wait_matched
 from pbd_grasp.ros.qos import LATCHED, STREAM
 from pbd_grasp.vocabulary import TablePose
 
@@ -28,11 +29,7 @@ def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launc
     rclpy_node.create_subscription(HumanGrasp, "/grasp/human", out.append, LATCHED)
     joints = rclpy_node.create_publisher(JointState, "/glove/joint_states", STREAM)
     wrist = rclpy_node.create_publisher(PoseStamped, "/glove/tracker/wrist", STREAM)
-    deadline = time.monotonic() + 20
-    while joints.get_subscription_count() == 0 or wrist.get_subscription_count() == 0:  # matched
-        assert time.monotonic() < deadline
-        executor.spin_once(timeout_sec=0.05)
-    time.sleep(0.5)
+    assert not wait_matched([joints, wrist], 20.0, pause=lambda s: executor.spin_once(timeout_sec=s))
 
     demo = generate_demonstration("thumb_index_finger", "bottle", TablePose(0.0, 0.1),
                                   TablePose(0.2, -0.1), 1003, 21, Variability.default())
@@ -51,6 +48,8 @@ def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launc
         js = JointState(name=list(SENSOR_NAMES), position=q.tolist())
         stamp(js, t0 + t)
         joints.publish(js)
+        if i == 0:  # the classifier holds the first samples (it has matched both writers by then)
+            assert not wait_acked([joints, wrist], 20.0)
         if i in (50, 400):  # bad samples before the reach and in the middle of the grasp
             for b in bad:
                 stamp(b, t0 + t + 0.001)

@@ -7,8 +7,9 @@ Topics: /hand/joint_states (JointState, `--rate-hz`, the cell's LOCKSTEP QoS, po
 `--topics` publishes only some of them, and only when named: /test/noise (std_msgs/UInt8MultiArray of
 100 kB of random bytes that no compression shrinks, 30 Hz: fills a disk).
 On stdout `START <epoch s>` when publishing begins.
-It waits until every topic (but /test/excluded) has `--subscribers` subscriptions, publishes for `--duration-s`
-(paced to the wall clock by catching up), waits until reliable data is acknowledged, then prints
+It waits until every topic's writer (but /test/excluded's) has matched `--subscribers` readers, publishes
+for `--duration-s` (paced to the wall clock by catching up; the first messages confirmed acknowledged),
+waits until reliable data is acknowledged, then prints
 one JSON object {topic: messages published} and exits.
 """
 import argparse
@@ -23,7 +24,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float64, UInt8MultiArray
 
+from pbd_grasp.ros.matching import wait_acked, wait_matched
 from pbd_grasp.ros.qos import CAMERA, LOCKSTEP
+
+MATCH_S = 30.0  # the subscribers up and matched [s]
 
 RELIABLE = ReliabilityPolicy.RELIABLE
 
@@ -50,14 +54,11 @@ def main():
         "/test/noise": (node.create_publisher(UInt8MultiArray, "/test/noise", 10), 1.0 / 30, noise),
     }
     topics = {t: v for t, v in topics.items() if (t in args.topics if args.topics else t != "/test/noise")}
-    deadline = time.monotonic() + 30
-    while any(pub.get_subscription_count() < args.subscribers
-              for topic, (pub, _, _) in topics.items() if topic != "/test/excluded"):
-        if time.monotonic() > deadline:
-            raise SystemExit("bag_traffic: no subscriber after 30 s")
-        time.sleep(0.02)
-    time.sleep(0.5)  # the subscriber matches the publisher a moment after the publisher saw it
+    if wait_matched([pub for topic, (pub, _, _) in topics.items() if topic != "/test/excluded"], MATCH_S,
+                    args.subscribers):
+        raise SystemExit(f"bag_traffic: fewer than {args.subscribers} subscribers after {MATCH_S:g} s")
     sent = {topic: 0 for topic in topics}
+    unconfirmed = True
     print(f"START {time.time()}", flush=True)
     start = time.monotonic()
     while (now := time.monotonic() - start) < args.duration_s:
@@ -65,6 +66,9 @@ def main():
             while sent[topic] * period <= now:  # catch up after stalls
                 pub.publish(make(sent[topic]))
                 sent[topic] += 1
+        if unconfirmed:  # the first messages: held by every reader (which has matched the writer by then)
+            wait_acked([pub for pub, _, _ in topics.values()], MATCH_S)
+            unconfirmed = False
         time.sleep(0.0005)
     for pub, _, _ in topics.values():
         pub.wait_for_all_acked(Duration(seconds=5))
