@@ -29,7 +29,9 @@ from pbd_grasp.vocabulary import stamp_s
 NODES = SIDES["robot"]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
-MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+# Then until hand_sim's and the controller's writers have matched them [s]: a match is known only to the
+# writer's own process (pbd_grasp.ros.matching), not to this client, so this one wait stays a sleep.
+MATCH_SETTLE_S = 0.5
 EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
                   "/grasp/result", "/controller/status")
 
