@@ -28,8 +28,9 @@ from pbd_grasp.vocabulary import NS_PER_S, set_stamp
 MAX_SLEEP_S = 0.05  # longest single sleep while waiting, so that a stop request is seen quickly [s]
 # A publisher sees its subscriber a moment before the subscriber has matched the publisher; a reliable
 # publisher keeps what it publishes in between, so the first message on each topic is confirmed by its
-# readers' acknowledgement (pbd_grasp.ros.matching) within this [s] before the next is played.
-CONFIRM_S = 5.0
+# readers' acknowledgement (pbd_grasp.ros.matching) before the next is played, all topics within this [s]
+# (a reader that never acknowledges, e.g. one of a process that died, delays the start at most this much).
+CONFIRM_S = 2.0
 ACK_TIMEOUT_S = 10.0  # at the end, wait at most this for subscribers to acknowledge [s]: longer than
 # Fast DDS's 3-s heartbeat period, so that a reader that matched late still gets everything resent
 
@@ -46,6 +47,7 @@ class Player(CellNode):
         wanted = TopicFilter.create(p["topics"], p["include_regex"], p["exclude_regex"])
         self.publishers_by_topic = {}
         self._unconfirmed: set[str] = set()  # topics whose first message waits for its readers' acknowledgement
+        self._confirm_by = 0.0  # ... until this time.monotonic() [s]
         for topic in self.reader.metadata.topics:
             if not wanted(topic.name):
                 continue
@@ -71,6 +73,7 @@ class Player(CellNode):
         missing = wait_matched(self.publishers_by_topic.values(), self.params["wait_for_subscribers_s"],
                                stop=lambda: bool(stop))
         self._unconfirmed = set(self.publishers_by_topic) - set(missing)
+        self._confirm_by = time.monotonic() + CONFIRM_S
         if missing and not stop:
             self.get_logger().warning(f"playing although these topics have no subscriber: {missing}")
 
@@ -115,7 +118,7 @@ class Player(CellNode):
             publisher.publish(msg.data)
             if msg.topic in self._unconfirmed:
                 self._unconfirmed.discard(msg.topic)
-                wait_acked([publisher], CONFIRM_S)
+                wait_acked([publisher], max(self._confirm_by - time.monotonic(), 0.0))
 
     def _publish_clock(self, bag_time_ns: int) -> None:
         msg = Clock()
