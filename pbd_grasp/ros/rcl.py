@@ -86,7 +86,7 @@ def guard_clock(node, dropped) -> None:
 
     def guarded(msg) -> None:
         stamp = msg.clock
-        if stamp.sec < 0 or not 0 <= stamp.nanosec < 1_000_000_000:
+        if stamp.sec < 0 or not 0 <= stamp.nanosec < NS_PER_S:
             dropped(f"/clock sample {stamp.sec} s {stamp.nanosec} ns is no time (negative or malformed)")
             return
         original(msg)
