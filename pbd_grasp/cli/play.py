@@ -5,8 +5,6 @@ Options mirror `ros2 bag play`; unset options keep the values of config/player.y
 """
 from __future__ import annotations
 
-import json
-
 from pbd_grasp.graph.processes import ros_arguments
 from pbd_grasp.infra import argtypes as _args
 
@@ -41,10 +39,10 @@ def run(args) -> int:
     """Play the bag; returns the node's exit code."""
     from pbd_grasp.nodes import player  # imports rclpy: only when playing
 
-    params = {"bag": json.dumps(args.bag)}
+    params = {"bag": args.bag}
     for key in ("include_regex", "exclude_regex"):
         if getattr(args, key) is not None:
-            params[key] = json.dumps(getattr(args, key))
+            params[key] = getattr(args, key)
     params.update({key: float(getattr(args, key)) for key in FLOAT_OPTIONS if getattr(args, key) is not None})
     if args.loop:
         params["loop"] = True

@@ -5,8 +5,6 @@ Options mirror `ros2 bag record`; unset options keep the values of config/record
 """
 from __future__ import annotations
 
-import json
-
 from pbd_grasp.graph.processes import ros_arguments
 from pbd_grasp.infra import argtypes as _args
 
@@ -37,7 +35,7 @@ def run(args) -> int:
         return 2
     from pbd_grasp.nodes import recorder  # imports rclpy: only when recording
 
-    params = {key: json.dumps(getattr(args, key)) for key in ("output", "include_regex", "exclude_regex")
+    params = {key: getattr(args, key) for key in ("output", "include_regex", "exclude_regex")
               if getattr(args, key) is not None}
     params.update({key: getattr(args, key) for key in ("max_bag_size", "chunk_size", "compression")
                    if getattr(args, key) is not None})
