@@ -67,21 +67,44 @@ def cell_integral(
     labels: (h, w) uint8; mask: (h, w) bool; bin_map: (n_labels**2,) int, compact bin index or -1
     for bins no model uses. Returns (Hc + 1, Wc + 1, B) float32 with Hc = h // cell_px,
     Wc = w // cell_px, B = bin_map.max() + 1; entry [i, j] sums the cells above and left of cell (i, j).
+
+    The foreground pixels are listed once and every offset looks up its second pixels in a copy of
+    labels and mask padded by the longest offset (outside: not foreground), so the pairs are those
+    of _masked_pairs without a pass over the image per offset.
     """
     h, w = labels.shape
     hc, wc = h // cell_px, w // cell_px
     n_bins = int(bin_map.max()) + 1
+    pad = int(np.abs(offsets).max()) if len(offsets) else 0
+    padded_w = w + 2 * pad
+    padded_mask = np.zeros((h + 2 * pad, padded_w), bool)
+    padded_mask[pad:pad + h, pad:pad + w] = mask
+    padded_labels = np.zeros(padded_mask.shape, np.intp)
+    padded_labels[pad:pad + h, pad:pad + w] = labels
+    rows, cols = np.nonzero(mask)
+    first = (rows + pad) * padded_w + cols + pad  # flat indices into the padded arrays
+    # per pair of labels (a, b) the compact bin of {a, b}, n_bins for a bin no model uses (dropped below)
+    low, high = np.minimum.outer(np.arange(n_labels), np.arange(n_labels)), \
+        np.maximum.outer(np.arange(n_labels), np.arange(n_labels))
+    pair_bin = np.where(bin_map >= 0, bin_map, n_bins)[(low * n_labels + high).ravel()]
+    first_bin = padded_labels.ravel()[first] * n_labels
+    cells = (np.minimum(rows // cell_px, hc - 1) * wc + np.minimum(cols // cell_px, wc - 1)) * (n_bins + 1)
+    flat_labels, flat_mask = padded_labels.ravel(), padded_mask.ravel()
     keys = []
-    for offset in offsets:
-        bins, rows, cols = _masked_pairs(labels, mask, offset, n_labels)
-        compact = bin_map[bins]
-        cells = np.minimum(rows // cell_px, hc - 1) * wc + np.minimum(cols // cell_px, wc - 1)
-        keep = compact >= 0
-        keys.append(cells[keep] * n_bins + compact[keep])
-    counts = np.bincount(np.concatenate(keys), minlength=hc * wc * n_bins).astype(np.float32)
+    for dy, dx in offsets:
+        second = first + (int(dy) * padded_w + int(dx))
+        both = flat_mask[second]
+        keys.append(cells[both] + pair_bin[first_bin[both] + flat_labels[second[both]]])
+    counts = np.bincount(np.concatenate(keys) if keys else np.zeros(0, np.intp),
+                         minlength=hc * wc * (n_bins + 1)).reshape(hc, wc, n_bins + 1)[..., :n_bins]
+    # running sums row by row, then column by column: whole rows of cells at once are faster than
+    # np.cumsum along an outer axis, and exact either way (integer counts far below 2**24)
     integral = np.zeros((hc + 1, wc + 1, n_bins), np.float32)
-    np.cumsum(counts.reshape(hc, wc, n_bins), axis=0, out=integral[1:, 1:])
-    np.cumsum(integral[1:, 1:], axis=1, out=integral[1:, 1:])
+    integral[1:, 1:] = counts
+    for i in range(1, hc + 1):
+        integral[i] += integral[i - 1]
+    for j in range(1, wc + 1):
+        integral[:, j] += integral[:, j - 1]
     return integral
 
 

@@ -31,7 +31,7 @@ def receptive_field_responses(
     [r, g, |grad log I| at each gradient sigma, LoG(log I) at each Laplacian sigma]; sigmas in
     pixels of `image`.
     """
-    total = image.sum(axis=2) + 3.0 * _EPS
+    total = cv2.transform(image, np.ones((1, 3))) + 3.0 * _EPS  # R + G + B, faster than a sum over axis 2
     channels = [(image[..., 0] + _EPS) / total, (image[..., 1] + _EPS) / total]
     if colour_sigma_px > 0:
         channels = [cv2.GaussianBlur(c, (0, 0), colour_sigma_px) for c in channels]

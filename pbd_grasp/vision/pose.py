@@ -50,13 +50,14 @@ class SilhouetteFit:
                        - np.asarray(origin_px, float))
         self.scaled_xy = points[:, :2] * (scale / view.res_m)[:, None]  # (K, 2) [px] at pose (0, 0, 0)
         self.scale_px = scale / view.res_m  # (K,) [px / m] shift per metre of object motion
+        self.scale_column = self.scale_px[:, None]  # (K, 1)
 
     def hull_px(self, pose) -> np.ndarray:
         """(n, 2) float32 convex hull [crop px] of the silhouette at pose (x [m], y [m], phi [rad])."""
         x, y, phi = pose
         c, s = np.cos(phi), np.sin(phi)
         # u = offset_u + sx c - sy s + k x;  v = offset_v - sx s - sy c - k y  (v points along -y)
-        uv = self.offset + self.scaled_xy @ np.array([[c, -s], [-s, -c]]) + np.outer(self.scale_px, (x, -y))
+        uv = self.offset + self.scaled_xy @ np.array([[c, -s], [-s, -c]]) + self.scale_column * np.array((x, -y))
         return cv2.convexHull(uv.astype(np.float32))[:, 0]
 
     def _coverage(self, pose) -> tuple[np.ndarray, tuple[slice, slice]]:
@@ -89,22 +90,28 @@ class SilhouetteFit:
 def pattern_search(f: Callable[[np.ndarray], float], start: np.ndarray, steps: np.ndarray,
                    min_steps: np.ndarray) -> tuple[np.ndarray, float]:
     """Maximize f by compass search: try +- step along each coordinate, keep improvements, halve the
-    steps when none improves, stop when all steps are below min_steps. Returns (argmax, max)."""
-    x, best = np.array(start, float), f(start)
-    step = np.array(steps, float)
-    while np.any(step >= min_steps):
+    steps when none improves, stop when all steps are below min_steps; f is evaluated once per point
+    (about a fifth of the trials revisit one). Returns (argmax, max).
+
+    The bookkeeping runs on Python floats (the same IEEE arithmetic as numpy's float64, without its
+    per-call cost on 3-vectors); f gets each trial as a (3,) float64 array."""
+    x, best = [float(v) for v in start], f(start)
+    step, low = [float(v) for v in steps], [float(v) for v in min_steps]
+    seen = {tuple(x): best}  # a step back after an improvement returns to a point already valued
+    while any(s >= m for s, m in zip(step, low)):
         improved = False
-        for i in np.flatnonzero(step >= min_steps):
+        for i in [i for i, (s, m) in enumerate(zip(step, low)) if s >= m]:
             for sign in (1.0, -1.0):
-                trial = x.copy()
+                trial = list(x)
                 trial[i] += sign * step[i]
-                value = f(trial)
+                key = tuple(trial)
+                value = seen[key] if key in seen else seen.setdefault(key, f(np.array(trial)))
                 if value > best:
                     x, best, improved = trial, value, True
                     break
         if not improved:
-            step = step / 2
-    return x, best
+            step = [s / 2 for s in step]
+    return np.array(x), best
 
 
 @dataclass(frozen=True)
@@ -126,16 +133,17 @@ class TopFace:
 
 def polar_features(patch: np.ndarray, radius_px: float, n_angles: int) -> np.ndarray:
     """(n, n, 3) float32 patch -> (n_angles, R, 3) standardized polar features about its centre:
-    normalized colour r, g and log intensity (a global light change only shifts the latter)."""
+    normalized colour r, g and log intensity (a global light change only shifts the latter).
+    Computed channel by channel (numpy's loops over a last axis of 3 cost several times more)."""
     n = patch.shape[0]
     polar = cv2.warpPolar(patch, (int(np.ceil(radius_px)), n_angles), ((n - 1) / 2, (n - 1) / 2), radius_px,
                           cv2.WARP_POLAR_LINEAR | cv2.INTER_LINEAR)[:, 1:] + np.float32(1.0)
     total = cv2.transform(polar, np.ones((1, 3), np.float32))  # R + G + B
-    features = np.empty(polar.shape, np.float32)
-    features[..., :2] = polar[..., :2] / total[..., None]
-    features[..., 2] = cv2.log(total)
-    mean, std = cv2.meanStdDev(features)  # per channel, (3, 1) float64
-    return (features - mean.ravel().astype(np.float32)) / (std.ravel().astype(np.float32) + np.float32(1e-6))
+    red, green, _ = cv2.split(polar)
+    channels = [red / total, green / total, cv2.log(total)]
+    mean, std = cv2.meanStdDev(cv2.merge(channels))  # per channel, (3, 1) float64
+    mean, std = mean.ravel().astype(np.float32), std.ravel().astype(np.float32) + np.float32(1e-6)
+    return cv2.merge([(c - m) / d for c, m, d in zip(channels, mean, std)])
 
 
 def top_face_patch(camera: CameraModel, image: np.ndarray, face: TopFace, x: float, y: float) -> np.ndarray:

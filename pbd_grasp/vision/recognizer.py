@@ -70,7 +70,7 @@ def describe(top_view: np.ndarray, params: RfchParams) -> np.ndarray:
 
 class Background:
     """The empty table's top view (h, w, 3), prepared for foreground(): its log intensity (h, w),
-    r, g (h, w, 2) and two lighting regions (Otsu on its intensity: table, floor), in each of which
+    the planes r, g (each (h, w)) and two lighting regions (Otsu on its intensity: table, floor), in each of which
     a change of the lights changes the log intensity smoothly (a quadratic in u, v)."""
 
     def __init__(self, top_view: np.ndarray):
@@ -102,12 +102,12 @@ class Background:
         return np.where(self.bright, fields[0], fields[1])
 
 
-def _log_total_and_chroma(top_view: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(h, w) log(R + G + B + 3) and (h, w, 2) r, g of a (h, w, 3) top view."""
+def _log_total_and_chroma(top_view: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """(h, w) log(R + G + B + 3) and the (h, w) planes r, g of a (h, w, 3) top view."""
     rgb = top_view.astype(np.float32) + np.float32(1.0)
     total = cv2.transform(rgb, np.ones((1, 3), np.float32))
-    chroma = cv2.transform(rgb, np.float32([[1, 0, 0], [0, 1, 0]])) / total[..., None]
-    return cv2.log(total), chroma
+    red, green, _ = cv2.split(rgb)
+    return cv2.log(total), (red / total, green / total)
 
 
 def foreground(top_view: np.ndarray, background: Background, params: RfchParams) -> np.ndarray:
@@ -117,9 +117,8 @@ def foreground(top_view: np.ndarray, background: Background, params: RfchParams)
     log_total, chroma = _log_total_and_chroma(top_view)
     change = log_total - background.log_total
     change -= background.light_change(change)
-    colour = cv2.absdiff(chroma, background.chroma)
-    return ((np.abs(change) > params.foreground_log_intensity)
-            | (cv2.max(colour[..., 0], colour[..., 1]) > params.foreground_chroma))
+    colour = cv2.max(*(cv2.absdiff(c, b) for c, b in zip(chroma, background.chroma)))
+    return (np.abs(change) > params.foreground_log_intensity) | (colour > params.foreground_chroma)
 
 
 def silhouette_turns(points: np.ndarray) -> bool:
