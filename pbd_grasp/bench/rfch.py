@@ -6,10 +6,15 @@ partly occlude each other), rendered by the HandSimulator; the model is the stor
 Each object's visible share of its pixels (segmentation renders) splits the results: the goals
 hold for objects at least --min-visible visible (a fully hidden object cannot be seen); the
 others are counted apart. A frame's time is the median of --repeats recognitions of it (wall and
-process CPU time), so that a stall of the shared machine does not count as a slow frame.
+process CPU time), so that a stall of the shared machine does not count as a slow frame. The goal
+is per frame on one core: OpenCV runs single-threaded here (--threads 1), as on a node that shares
+the machine.
+Goals (each a key with `_goal` and `_met`): recognition 100 % of the visible objects, position
+error p95 <= 1 cm, rotation error p95 <= 5 deg, time per 640x480 frame p95 <= 20 ms.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -18,6 +23,9 @@ from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.infra.resources import share_path
 from pbd_grasp.parameters import load_node_params, schema_of
 from pbd_grasp.vocabulary import OBJECTS, ObjectPlacement, TablePose
+
+GOALS = {"recognition_rate": 1.0, "position_error_p95_m": 0.01, "rotation_error_p95_deg": 5.0,
+         "time_per_frame_p95_s": 0.02}
 
 
 def add_arguments(parser) -> None:
@@ -30,6 +38,8 @@ def add_arguments(parser) -> None:
                         help="recognitions per frame; its time is their median (1: a single run)")
     parser.add_argument("--min-visible", type=_args.number(0.0, 1.0), default=0.5,
                         help="share of an object's pixels that must be visible for the goals [0..1]")
+    parser.add_argument("--threads", type=_args.count(1, 64), default=1,
+                        help="OpenCV threads (1: the goal's one core)")
 
 
 def _timed_recognition(recognizer, image, repeats: int):
@@ -49,6 +59,8 @@ def _percentile(values, q: float):
 
 
 def run(args) -> dict:
+    import cv2
+
     from pbd_grasp.vision.events import turn_rad, which_moved
     from pbd_grasp.vision.model import RfchModel
     from pbd_grasp.vision.recognizer import Recognizer
@@ -56,6 +68,7 @@ def run(args) -> dict:
 
     if args.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
+    cv2.setNumThreads(args.threads)
     node = schema_of("object_recognizer").load()
     recognizer = Recognizer(RfchModel.load(args.model or share_path(node["model_file"])))
     training = load_node_params("rfch_training")
@@ -106,7 +119,16 @@ def run(args) -> dict:
             moved_right += int(event is not None and event.object_name == scene[mover].name)
     all_positions = [e for v in position_m.values() for e in v]
     all_rotations = [e for v in rotation_deg.values() for e in v]
-    return {
+    figures = {"recognition_rate": correct / present, "position_error_p95_m": _percentile(all_positions, 95),
+               "rotation_error_p95_deg": _percentile(all_rotations, 95),
+               "time_per_frame_p95_s": _percentile(times_s, 95)}
+    goals = {}
+    for key, value in figures.items():
+        goals[key] = value
+        goals[f"{key}_goal"] = GOALS[key]
+        goals[f"{key}_met"] = value is not None and (value >= GOALS[key] if key == "recognition_rate"
+                                                     else value <= GOALS[key])
+    return {**goals, "load_avg_1min": round(os.getloadavg()[0], 2),
         "scenes": args.scenes,
         "variant": args.variant,
         "min_visible": args.min_visible,

@@ -82,24 +82,36 @@ class Background:
         self.terms = [np.ones_like(u), u, v, u * u, u * v, v * v]  # quadratic in (u, v), each (h, w)
         self.samples = [np.flatnonzero(self.bright.ravel() == b)[::_GAIN_SAMPLE] for b in (True, False)]
         self.sample_terms = [np.stack([t.ravel()[i] for t in self.terms], axis=1) for i in self.samples]
+        # per region its pixels (flat indices) and the terms there: a field is evaluated where it applies
+        self.regions = [np.flatnonzero(self.bright.ravel() == b) for b in (True, False)]
+        self.region_terms = [[t.ravel()[i] for t in self.terms] for i in self.regions]
 
     def light_change(self, change: np.ndarray) -> np.ndarray:
         """The smooth part (h, w) of an (h, w) change of log intensity: per region a quadratic fitted
         to every _GAIN_SAMPLE-th pixel, refitted twice without the outliers (objects)."""
-        fields = []
-        for samples, basis in zip(self.samples, self.sample_terms):
+        field = np.zeros(change.size, np.float32)
+        for samples, basis, pixels, terms in zip(self.samples, self.sample_terms, self.regions, self.region_terms):
             if len(samples) < 2 * len(self.terms):
-                fields.append(np.zeros_like(change))
                 continue
             values = change.ravel()[samples]
-            keep = np.ones(len(samples), bool)
+            keep = np.arange(len(samples))
             for _ in range(3):
-                kept = basis[keep]
-                coef = np.linalg.solve(kept.T @ kept, kept.T @ values[keep])  # least squares
+                kept = basis.take(keep, axis=0)
+                coef = np.linalg.solve(kept.T @ kept, kept.T @ values.take(keep))  # least squares
                 residual = np.abs(values - basis @ coef)
-                keep = residual <= _GAIN_OUTLIER * np.median(residual[keep]) + 1e-3
-            fields.append(sum(np.float32(c) * t for c, t in zip(coef, self.terms)))
-        return np.where(self.bright, fields[0], fields[1])
+                keep = np.flatnonzero(residual <= _GAIN_OUTLIER * _median(residual.take(keep)) + 1e-3)
+            field[pixels] = sum(np.float32(c) * t for c, t in zip(coef, terms))
+        return field.reshape(change.shape)
+
+
+def _median(values: np.ndarray) -> np.floating:
+    """np.median of a non-empty (n,) float array without NaN: the middle value, or the mean of the two
+    middle values in the array's own type (its cost without np.median's checks)."""
+    k = len(values) // 2
+    if len(values) % 2:
+        return np.partition(values, k)[k]
+    low, high = np.partition(values, (k - 1, k))[k - 1:k + 1]
+    return values.dtype.type((low + high) / 2)
 
 
 def _log_total_and_chroma(top_view: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
