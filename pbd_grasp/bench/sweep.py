@@ -9,6 +9,13 @@ that ran, and the quality within 2 % where both are force closure (the rice-box 
 one wrap sweep; every disagreement is listed). Sweeps write fresh temporary databases (nothing is
 skipped). The machine is shared: each timed grasp also reports its CPU time and the 1-min load
 average is printed with the numbers.
+
+Early stop against its own bound (each goal a key with its figure, and `<key>_goal`, `<key>_met`):
+the early-stopped grasp's wall time over the MuJoCo-only time of its own simulated steps (`mj_step`
+alone by MuJoCo's timer, in the same grasps) <= 1.3; the early-stopped dynamic sweep <= 0.7 x the
+5-s sweep of the same run; the same outcome as the 5-s episode in >= 99 % of the approaches; the
+quality within 2 % of the 5-s episode's in >= 97 % of the grasps force closure in both (what the 5-s
+episode cut at 4.9 s meets); the worse of the two compared sweeps counts. --rule picks the rule.
 """
 from __future__ import annotations
 
@@ -20,6 +27,7 @@ from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.learning import sweep
+from pbd_grasp.learning.early_stop import NAMED_RULES
 from pbd_grasp.parameters import load_node_params
 from pbd_grasp.planning import approaches, experience
 from pbd_grasp.vocabulary import (
@@ -41,6 +49,9 @@ VOLATILE = ("id", "wall_time_s", "created_at")
 GOALS = {"dynamic_grasp_wall_s": 0.15, "dynamic_sweep_wall_s": 90.0, "kinematic_precision_sweep_wall_s": 60.0,
          "early_stop_dynamic_grasp_wall_s": 0.05, "early_stop_dynamic_sweep_wall_s": 25.0,
          "early_stop_outcome_agreement": 0.99, "early_stop_quality_tolerance": 0.02}
+# early stop against its own bound: (goal, True if the figure must be at most the goal)
+BOUND_GOALS = {"early_stop_grasp_over_mj_step": (1.3, True), "early_stop_sweep_over_5s_sweep": (0.7, True),
+               "early_stop_outcome_agreement": (0.99, False), "early_stop_quality_within_2pct_share": (0.97, False)}
 
 
 def add_arguments(parser) -> None:
@@ -57,12 +68,14 @@ def add_arguments(parser) -> None:
                         metavar=("N_THETA", "N_PHI", "N_PSI"),
                         help="sweep grid (default config/experience.yaml: 9 17 9)")
     parser.add_argument("--skip-sweeps", action="store_true", help="only the one-core timing")
+    parser.add_argument("--rule", default="default", choices=tuple(NAMED_RULES),
+                        help="the early-stop rule (pbd_grasp.learning.early_stop.NAMED_RULES)")
 
 
 def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
     grid = approaches.configured_grid(settings, args.grid)
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
-                            early_stop="default" if early_stop else "")
+                            early_stop=args.rule if early_stop else "")
 
 
 def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:
@@ -137,24 +150,54 @@ def agreement(full: list, early: list) -> dict:
 
 
 def _single(jobs, n: int) -> dict:
-    """Wall and CPU time of n dynamic grasps that reach the controller (not discarded), in this process."""
-    walls, cpus, sim_s = [], [], []
+    """Wall and CPU time of n dynamic grasps that reach the controller (not discarded), in this process,
+    and the MuJoCo-only time of each one's simulated steps (`sweep.last_mj_step_time`): the median of
+    wall time / mj_step time over the grasps."""
+    walls, cpus, sim_s, mj_s, over = [], [], [], [], []
     load_start = os.getloadavg()[0]
     sweep.run_job(jobs[len(jobs) // 2])  # warm-up: model compile, imports
     for job in jobs[len(jobs) // 3:]:
         start, cpu = time.perf_counter(), time.thread_time()
         rows = sweep.run_job(job)
+        wall, cpu = time.perf_counter() - start, time.thread_time() - cpu
         if rows[0]["outcome"] in (FORCE_CLOSURE, FAILED):
-            walls.append(time.perf_counter() - start)
-            cpus.append(time.thread_time() - cpu)
+            walls.append(wall)
+            cpus.append(cpu)
             sim_s.append(rows[0]["sim_time_s"])
+            mj_s.append(sweep.last_mj_step_time(job)[0])
+            over.append(wall / mj_s[-1])
         if len(walls) >= n:
             break
     return {"n": len(walls), "wall_time_s_median": round(statistics.median(walls), 4) if walls else None,
             "wall_time_s_max": round(max(walls), 4) if walls else None,
             "cpu_time_s_median": round(statistics.median(cpus), 4) if cpus else None,
             "sim_time_s_mean": round(statistics.mean(sim_s), 3) if sim_s else None,
+            "mj_step_time_s_median": round(statistics.median(mj_s), 4) if mj_s else None,
+            "wall_over_mj_step_median": round(statistics.median(over), 3) if over else None,
             "load_avg_1min": [round(load_start, 2), round(os.getloadavg()[0], 2)]}
+
+
+def bound_goals(result: dict) -> dict:
+    """Each goal of BOUND_GOALS with its figure from a run's `result` (None when the run has no such
+    figure, e.g. --skip-sweeps), `_goal` and `_met`; of the compared sweeps the worse figure counts."""
+    compared = [result[k] for k in ("dynamic_sweep", "agreement_sweep") if k in result]
+    shares = [c["agreement"]["quality_within_2pct_share"] for c in compared]
+    agreements = [c["agreement"]["outcome_agreement"] for c in compared]
+    sweep_ratio = None
+    if "dynamic_sweep" in result:
+        timed = result["dynamic_sweep"]
+        sweep_ratio = round(timed["early_stop"]["wall_time_s"] / timed["five_s"]["wall_time_s"], 3)
+    figures = {"early_stop_grasp_over_mj_step": result["dynamic_grasp"]["early_stop"]["wall_over_mj_step_median"],
+               "early_stop_sweep_over_5s_sweep": sweep_ratio,
+               "early_stop_outcome_agreement": min(agreements) if None not in agreements and agreements else None,
+               "early_stop_quality_within_2pct_share": min(shares) if None not in shares and shares else None}
+    out = {}
+    for key, (goal, at_most) in BOUND_GOALS.items():
+        value = figures[key]
+        out[key] = value
+        out[f"{key}_goal"] = goal
+        out[f"{key}_met"] = None if value is None else (value <= goal if at_most else value >= goal)
+    return out
 
 
 def _compared_sweeps(args, settings, grasp: str, progress: bool, folder: Path) -> dict:
@@ -225,7 +268,7 @@ def run(args) -> dict:
     settings = load_node_params("experience")
     progress = not args.json
     result = {"object": args.object, "variant": args.variant, "workers": args.workers,
-              "scheduler": args.scheduler, "goals": GOALS,
+              "scheduler": args.scheduler, "early_stop_rule": args.rule, "goals": GOALS,
               "dynamic_grasp": {"grasp": args.dynamic_grasp,
                                 "five_s": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC), args.single),
                                 "early_stop": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC, True),
@@ -245,5 +288,6 @@ def run(args) -> dict:
                 **_timed_sweep(precision, args, progress, Path(tmp) / "precision.sqlite"))
             if strategy != PRECISION:
                 result["kinematic_precision_sweep"]["note"] = f"{args.precision_grasp} is a {POWER} grasp"
+    result.update(bound_goals(result))
     result["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
     return result

@@ -143,6 +143,16 @@ def _simulator(object_name: str, variant: str, settings: tuple = ()):
                          params=sim_settings.params_of(settings))
 
 
+def last_mj_step_time(job: GraspJob) -> tuple[float, int]:
+    """MuJoCo's own timer of `mj_step` over the last episode this process ran for `job`'s scene (the
+    simulator of `_simulator`, whose data each episode's reset renews): (time inside mj_step [s],
+    steps) -- the physics alone of the same simulated steps, the floor of the episode's wall time."""
+    import mujoco
+
+    timer = _simulator(job.object_name, job.variant, job.settings).data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    return float(timer.duration), int(timer.number)
+
+
 @lru_cache(maxsize=1)
 def process_controller():
     """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
