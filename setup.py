@@ -15,6 +15,7 @@ NODES = (
     "recorder",
     "player",
     "foxglove_bridge",
+    "cell_container",
 )
 
 

@@ -7,7 +7,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES
-from pbd_grasp.graph.processes import CELL_NODES, SIDES, expand_nodes
+from pbd_grasp.graph.processes import CELL_NODES, COMPOSE, COMPOSE_HELP, SIDES, expand_nodes
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
 
@@ -40,6 +40,8 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    parser.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                        help=COMPOSE_HELP)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -63,7 +65,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, remote=args.remote)
+                       bridge=args.bridge, remote=args.remote, compose=args.compose)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -16,7 +16,7 @@ import os
 import sys
 from dataclasses import replace
 
-from pbd_grasp.graph.processes import SIDES
+from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP, SIDES
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
@@ -59,6 +59,8 @@ def register(subparsers) -> None:
     p.add_argument("--remote", nargs="+", choices=SIDES["robot"] + ("robot",), default=(), metavar="NODE",
                    help="hand_sim and/or hybrid_controller run on another host (`pbd-grasp nodes NODE` there, same "
                         "ROS_DOMAIN_ID): wait for them instead of starting them; discovery as the environment says")
+    p.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                   help=COMPOSE_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -103,7 +105,8 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote)
+                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote,
+                      compose=args.compose)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3

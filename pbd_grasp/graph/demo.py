@@ -22,7 +22,7 @@ from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspRe
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
 
 from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
-from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch, start_nodes
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -54,6 +54,7 @@ class DemoOptions:
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
     # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
     remote: tuple[str, ...] = ()
+    compose: str = "none"  # 'lane': hand_sim and hybrid_controller in one process (processes.start_nodes)
 
 
 @dataclass
@@ -276,11 +277,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     try:
         cell.client.refuse_other_cell(here)
         t = time.monotonic()
-        for node in here:
-            params = node_parameters(node, opts, bag_dir, out)
-            if node == "recorder":
-                params |= recorder_params or {}
-            launcher.start(node, params)
+        params = {node: node_parameters(node, opts, bag_dir, out) for node in here}
+        if "recorder" in params:
+            params["recorder"] |= recorder_params or {}
+        start_nodes(launcher, params, opts.compose)
         if opts.bridge:
             launcher.start(BRIDGE)
             opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "

@@ -12,15 +12,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from pbd_grasp.graph.client import shared_client
-from pbd_grasp.graph.processes import Launcher, discovery
+from pbd_grasp.graph.processes import Launcher, discovery, start_nodes
 
 START_S = 60.0  # node processes up and on the graph [s]
 WATCH_S = 1.0  # spin period while serving [s]
 
 
-def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print) -> None:
-    """Start `nodes` and keep them running until an exception: NodeDied (checked every WATCH_S [s]),
-    CellRunning, GraphTimeout, KeyboardInterrupt; the processes are always stopped on the way out."""
+def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print,
+          compose: str = "none") -> None:
+    """Start `nodes` (compose 'lane': the lane's two in one process, processes.start_nodes) and keep them
+    running until an exception: NodeDied (checked every WATCH_S [s]), CellRunning, GraphTimeout,
+    KeyboardInterrupt; the processes are always stopped on the way out."""
     with Launcher(log_dir) as launcher:
         client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id)
         with client:
@@ -28,8 +30,7 @@ def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, p
             if launcher.env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
                 progress(f"nodes: warning: {where}: nodes on other hosts will not find these (unset it or set "
                          f"SUBNET)")
-            for node in nodes:
-                launcher.start(node)
+            start_nodes(launcher, dict.fromkeys(nodes), compose)
             client.wait_for_nodes(nodes, START_S)
             client.refuse_twins(nodes)
             progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={client.context.get_domain_id()} ({where}); "

@@ -17,8 +17,11 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from pbd_grasp.infra import procfs
 from pbd_grasp.infra.resources import config_path, share_dir
+from pbd_grasp.parameters.cell_container import FAILED_PREFIX, HOSTABLE, LANE
 
 
 class NodeDied(RuntimeError):
@@ -65,15 +68,27 @@ def ros_arguments(node: str, params: dict | None = None, params_file: str | Path
 
 @dataclass
 class NodeProcess:
-    """One running node executable."""
+    """One running node executable (hosts: the nodes of a `cell_container` process, else ())."""
 
     name: str
     popen: subprocess.Popen
     log_path: Path
+    hosts: tuple[str, ...] = ()
 
     @property
     def alive(self) -> bool:
         return self.popen.poll() is None
+
+    def dead_name(self) -> str:
+        """Who died: the name, or for a container the hosted node its last lines name as failed
+        ('<node> (in <name>)'), else '<name> (<hosted nodes>)'."""
+        if not self.hosts:
+            return self.name
+        for line in reversed(self.tail(40).splitlines()):
+            if line.startswith(FAILED_PREFIX):
+                node = line[len(FAILED_PREFIX):].split("'")[1]
+                return f"{node} (in {self.name})"
+        return f"{self.name} ({', '.join(self.hosts)})"
 
     def tail(self, lines: int = 15) -> str:
         """The last `lines` lines the process printed."""
@@ -107,6 +122,25 @@ class Launcher:
         """Start executable `node`; `name` (default: node) labels its log and errors."""
         return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
 
+    def start_composed(self, label: str, nodes: dict[str, dict | None]) -> NodeProcess:
+        """Start one `cell_container` process labelled `label` hosting `nodes` (node -> its overrides,
+        as `start`'s params): its parameters are one file, <log_dir>/<label>.params.yaml, with every
+        hosted node's section of config/<node>.yaml updated by its overrides, and the container's
+        `nodes`. ValueError naming a node no container hosts."""
+        unknown = [n for n in nodes if n not in HOSTABLE]
+        if unknown:
+            raise ValueError(f"a cell_container cannot host {unknown}: one of {', '.join(HOSTABLE)}")
+        sections = {"cell_container": {"ros__parameters": {"nodes": list(nodes)}}}
+        for node, params in nodes.items():
+            file = config_path(node)
+            values = yaml.safe_load(file.read_text())[node]["ros__parameters"] if file.is_file() else {}
+            sections[node] = {"ros__parameters": {**values, **(params or {})}}
+        params_file = self.log_dir / f"{label}.params.yaml"
+        params_file.write_text(yaml.safe_dump(sections, sort_keys=False))
+        process = self.run(label, [find_executable("cell_container"), "--ros-args", "--params-file", str(params_file)])
+        process.hosts = tuple(nodes)
+        return process
+
     def run(self, label: str, command: list[str]) -> NodeProcess:
         """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log).
 
@@ -132,7 +166,7 @@ class Launcher:
         """Raise NodeDied for the first process that has exited."""
         for process in self.processes:
             if not process.alive:
-                raise NodeDied(process.name, process.popen.returncode, process.tail())
+                raise NodeDied(process.dead_name(), process.popen.returncode, process.tail())
 
     def stop(self, process: NodeProcess, timeout_s: float = 5.0, interrupted: bool = False) -> int | None:
         """Stop the process group: SIGCONT (a stopped process could not finish), SIGINT (unless
@@ -189,9 +223,9 @@ class ProcessWatch:
         for process in self.launcher.processes:
             code = process.popen.poll()
             if code is not None and not (code == 0 and process.name in self.may_finish):
-                raise NodeDied(process.name, code, process.tail())
+                raise NodeDied(process.dead_name(), code, process.tail())
             if code is None and _stopped(process):
-                raise NodeDied(process.name, None, process.tail())
+                raise NodeDied(process.dead_name(), None, process.tail())
 
 
 def _stopped(process: NodeProcess) -> bool:
@@ -234,6 +268,29 @@ CELL_NODES = ("recorder", "hand_sim", "hybrid_controller", "glove", "grasp_class
               "grasp_mapper")
 SIDES = {"robot": ("hand_sim", "hybrid_controller"),
          "teacher": ("glove", "grasp_classifier", "object_recognizer", "grasp_mapper")}
+
+
+# --compose: which nodes share a process ('none': one process per node, the paper's cell and the default).
+COMPOSE = {"none": (), "lane": LANE}
+COMPOSED_LABEL = "lane"  # the log and process name of the composed lane
+COMPOSE_HELP = ("lane: hand_sim and hybrid_controller as two nodes of one process (cell_container: the same "
+                "topics, one executor); none: each node its own process")
+
+
+def start_nodes(launcher: Launcher, nodes: dict[str, dict | None], compose: str = "none") -> None:
+    """Start `nodes` (node -> its overrides) in their order; with compose 'lane' the lane's nodes
+    (COMPOSE) that are among them run as one `cell_container` process labelled COMPOSED_LABEL, started
+    in the place of the first of them. ValueError naming an unknown compose."""
+    if compose not in COMPOSE:
+        raise ValueError(f"unknown --compose {compose!r}: one of {', '.join(COMPOSE)}")
+    composed = {n: p for n, p in nodes.items() if n in COMPOSE[compose]}
+    if len(composed) < 2:
+        composed = {}
+    for node, params in nodes.items():
+        if node not in composed:
+            launcher.start(node, params)
+        elif node == next(iter(composed)):
+            launcher.start_composed(COMPOSED_LABEL, composed)
 
 
 def expand_nodes(names: Iterable[str]) -> tuple[str, ...]:

@@ -55,10 +55,14 @@ class FastLane:
         slow_period_s: the executor is polled at least this often while lockstep messages flow [s].
         spin_s: busy-poll window before blocking [s] (0 = block at once).
         logger: where the governor's decisions to stop polling are logged (None: nowhere).
+        max_rounds: `drain` returns after this many rounds (0: when a round finds nothing). Nodes of
+            one process answer each other at once (the middleware delivers within the process
+            during publish), so their messages never run dry: the bound hands the loop back to the
+            executor and the time-driven work between ticks.
     """
 
     def __init__(self, subscriptions: Sequence, executor, slow_period_s: float = SLOW_PERIOD_S,
-                 spin_s: float = SPIN_S, logger=None) -> None:
+                 spin_s: float = SPIN_S, logger=None, max_rounds: int = 0) -> None:
         if not subscriptions:
             raise ValueError("FastLane needs at least one subscription")
         self.spin_s = spin_s
@@ -70,6 +74,7 @@ class FastLane:
         self._slow_period_s = slow_period_s
         self._wait_set = rcl.wait_set(len(self._subs), self._context)
         self._last_poll = 0.0
+        self._max_rounds = max_rounds
         self.messages = 0  # lockstep messages handled so far
 
     def spin_once(self, timeout_s: float, paced: bool = False) -> int:
@@ -143,8 +148,8 @@ class FastLane:
     def drain(self) -> int:
         """Take and handle queued messages, one per subscription per round (round robin: the
         arrival order of a state pair published as joint states, tactile, joint states, ...), until
-        a round finds none; how many."""
-        total = 0
+        a round finds none (or after max_rounds); how many."""
+        total = rounds = 0
         subs = self._subs
         while True:
             n = 0
@@ -153,9 +158,10 @@ class FastLane:
                 if taken is not None:
                     sub.callback(taken[0])
                     n += 1
-            if not n:
-                return total
             total += n
+            rounds += 1
+            if not n or rounds == self._max_rounds:
+                return total
 
     def spin(self, wait_s: Callable[[], float] | None = None) -> None:
         """Until shutdown: spin_once with wait_s() [s] (default slow_period_s) as the timeout."""
