@@ -31,7 +31,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from pbd_grasp.lane.lockstep import SLOW_PERIOD_S
-from pbd_grasp.nodes.cell_node import (
+from pbd_grasp.parameters.cell_container import FAILED_PREFIX, SCHEMA
+from pbd_grasp.ros.cell_node import (
     ACK_WAIT_S,
     PUBLISHED_PREFIX,
     START_ERRORS,
@@ -39,7 +40,6 @@ from pbd_grasp.nodes.cell_node import (
     enable_realtime,
     init_ros,
 )
-from pbd_grasp.parameters.cell_container import FAILED_PREFIX, SCHEMA
 from pbd_grasp.ros.lockstep_io import FastLane
 from pbd_grasp.ros.parameters import declare
 
@@ -88,10 +88,10 @@ def lane_spin(nodes: dict[str, CellNode], executor):
 
     def spin() -> None:
         lane.spin_s = spin_node.p["spin_s"]
-        if hand is not None and hand.plan is not None:
-            lane.spin_once(hand.pacer.wait_s(), paced=hand.pacer.holding)
-            hand.poll()
-        elif controller is not None and controller.episode_active:
+        if hand is not None and hand.cell.running:
+            lane.spin_once(hand.cell.pacer.wait_s(), paced=hand.cell.pacer.holding)
+            hand.cell.poll()
+        elif controller is not None and controller.loop.episode_active:
             lane.spin_once(SLOW_PERIOD_S)
         elif not lane.drain():
             executor.spin_once(timeout_sec=IDLE_WAIT_S)
