@@ -15,6 +15,18 @@ Real time, per tick: late = the command came back more than 0.5 ms after the tic
 miss = it came back after the next tick was due (1 ms); latency = state out -> its command back.
 Goals: lockstep >= 0.8 x the ping-pong quiet, >= 0.6 x under load; real time: 1,000 Hz held quiet and
 loaded, misses <= 1 % quiet and <= 5 % loaded, late <= 2 x the machine floor quiet.
+
+The composed lane, in the same run: the controller as a node of this process (as cell_container hosts
+it: the same HybridControllerNode, its subscriptions served by this process's FastLane before the
+command, the messages still on their topics), lockstep and real time; and the in-process bound of
+the same work: the simulator's step, the law and the lane's own message handling (CDR pack/unpack,
+pairing) without the middleware, 1 / its per-tick time. Goals of the composed lane and the
+two-process lane (each a top-level key with `<key>_goal` and `<key>_met`, None when the run did not
+measure it): composed lockstep >= 2 x the two-process lockstep and >= 0.7 x the in-process bound; composed
+real time (normal scheduling) misses <= 0.1 % quiet and <= 1 % loaded, p99 latency <= 0.25 ms quiet;
+with --bridge <= 0.1 point of misses added quiet; two-process per-tick middleware cost (tick time -
+the measured work) <= 1.15 x the ping-pong round trip; two-process real time quiet misses <= 1 %;
+SCHED_FIFO loaded misses <= 2 %.
 """
 from __future__ import annotations
 
@@ -35,6 +47,15 @@ from pbd_grasp.vocabulary import OBJECTS, PLACED, TICK_S, Approach, ObjectPlacem
 GOALS = {"lockstep_over_pingpong_quiet": 0.8, "lockstep_over_pingpong_loaded": 0.6, "realtime_rate_hz": 1000.0,
          "realtime_miss_fraction_quiet": 0.01, "realtime_miss_fraction_loaded": 0.05,
          "realtime_late_over_floor_quiet": 2.0}
+# (goal, True if the figure must be at most the goal), keyed by the figure's name (`lane_goals`)
+LANE_GOALS = {"composed_lockstep_over_two_process": (2.0, False), "composed_lockstep_over_bound": (0.7, False),
+              "composed_realtime_miss_fraction_quiet": (0.001, True),
+              "composed_realtime_miss_fraction_loaded": (0.01, True),
+              "composed_realtime_p99_us_quiet": (250.0, True), "composed_bridge_added_miss_points": (0.1, True),
+              "two_process_middleware_over_pingpong": (1.15, True),
+              "two_process_realtime_miss_fraction_quiet": (0.01, True),
+              "two_process_fifo_miss_fraction_loaded": (0.02, True)}
+BOUND_S = 5.0  # length of each in-process bound measurement [s]
 FLOOR_S = 5.0  # length of each machine-floor measurement [s]
 RT_PRIORITY = 40  # --rt: SCHED_FIFO priority of both processes' main threads (middleware threads 41)
 # --bridge: the client subscribes before the loop runs to at least these many topics (/clock,
@@ -185,6 +206,8 @@ def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tupl
             out["bridge_client_received"] = viewer.stop().get("counts", {})
             _stop(launcher, viewer.bridge)
         _stop(launcher, controller)
+        out["in_process_bound"] = in_process_bound(sim, min(args.seconds, BOUND_S), args.object)
+        _composed(client, launcher, args, sim, name, out, latencies)
         pong = launcher.run(f"pong_{name}", [sys.executable, "-m", "pbd_grasp.graph.bench_pong", str(args.spin_s),
                                             str(rt_priority)])
         client.spin_until(lambda: peer.state_out.tac_pub.get_subscription_count() == 1
@@ -204,6 +227,116 @@ def _config(client, launcher, args, sim, rt_priority: int, loaded: bool) -> tupl
     floor = out["machine_floor"]["late_fraction"]
     out["realtime_late_over_floor"] = round(out["realtime"]["late_fraction"] / floor, 2) if floor else None
     return out, latencies
+
+
+def in_process_bound(sim, seconds: float, object_name: str) -> dict:
+    """The lane's own work of a tick without the middleware, for `seconds` [s] of ticks: the state's
+    CDR bytes packed and read back, the controller's pairing and law (ControllerEpisodes, as the node
+    runs them; the plan's object_name is only its label), the command's bytes packed and read,
+    `sim.step` on it. Steps/s and the per-tick work [us]."""
+    from pbd_grasp.control import ControllerParams
+    from pbd_grasp.infra import cdr
+    from pbd_grasp.learning.controller_episodes import ControllerEpisodes
+    from pbd_grasp.parameters import load_node_params
+    from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
+    from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, POWER, TICK_NS
+
+    loop = ControllerEpisodes(ControllerParams.from_dict(load_node_params("hybrid_controller")))
+    plan = PlannedGrasp(GraspScheme("wrap", POWER, (0.0,) * 4, force_setpoint_n=5.0, duration_s=600.0), object_name,
+                        Approach(math.pi / 2, 0.0, 0.0), TablePose(0.0, 0.0))
+    loop.begin("bound", plan, plan.scheme.duration_s, 5.0, None)
+    js, tac, codec = cdr.joint_state(JOINT_NAMES), cdr.tactile(PAD_NAMES), cdr.CommandCodec(HAND_DOF_NAMES)
+    state = sim.state()
+    start = time.perf_counter()
+    k = 0
+    while time.perf_counter() - start < seconds:
+        stamp = divmod(k * TICK_NS, NS_PER_S)
+        loop.joint_fields(js.unpack(js.pack(stamp, state.joint_positions_rad)))
+        loop.tactile_fields(tac.unpack(tac.pack(stamp, (k,), state.tactile_n)))
+        command = codec.unpack(loop.step())
+        loop.record()
+        state = sim.step(command.effort)
+        k += 1
+    wall = time.perf_counter() - start
+    return {"ticks": k, "steps_per_s": round(k / wall, 1), "work_per_tick_us": round(wall / k * 1e6, 2),
+            "load_avg_1min": round(os.getloadavg()[0], 2)}
+
+
+def _composed(client, launcher, args, sim, name: str, out: dict, latencies: dict) -> None:
+    """The composed lane: a HybridControllerNode in this process's context and executor, its plan and
+    state subscriptions in the peer's FastLane; lockstep, real time and (--bridge) real time with the
+    viewer, into out['composed_*'] and `latencies`."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from pbd_grasp.graph.loop_peer import LockstepPeer
+    from pbd_grasp.graph.viewer import LiveViewer
+    from pbd_grasp.nodes.hybrid_controller import HybridControllerNode
+
+    node = HybridControllerNode(context=client.context, parameter_overrides=[
+        Parameter("spin_s", value=args.spin_s), Parameter("rt_priority", value=0)])
+    client.executor.add_node(node)
+    peer = LockstepPeer(client, args.spin_s, hosted=(node.plan_sub, *node.state_subs))
+    viewer = None
+    try:
+        peer.wait_for_controller()
+        runs = [("lockstep", False), ("realtime", True)] + ([("realtime_bridge", True)] if args.bridge else [])
+        for mode, realtime in runs:
+            if mode == "realtime_bridge":
+                viewer = LiveViewer(launcher, args.bridge_rate, name=f"foxglove_bridge_{name}_composed")
+                out["composed_bridge_topics"] = viewer.wait_subscribed(VIEWED_TOPICS)
+            peer.start_episode(f"{name}_composed_{mode}", np.zeros(4))
+            out[f"composed_{mode}"], latencies[f"{name} composed {mode}"] = _loop(peer, sim, args.seconds, realtime,
+                                                                                not args.no_clock)
+    finally:
+        if viewer:
+            viewer.stop()
+            _stop(launcher, viewer.bridge)
+        peer.close()
+        client.executor.remove_node(node)
+        Node.destroy_node(node)  # not CellNode's: its PUBLISHED line would go into the JSON on stdout
+
+
+def lane_goals(runs: dict) -> dict:
+    """Each of LANE_GOALS with its figure from `runs` (None when not measured), `_goal` and `_met`."""
+    quiet, loaded, fifo = runs.get("normal_quiet", {}), runs.get("normal_loaded", {}), runs.get("rt_loaded", {})
+
+    def get(config: dict, *path):
+        for key in path:
+            if not isinstance(config, dict) or key not in config:
+                return None
+            config = config[key]
+        return config
+
+    def ratio(a, b):
+        return None if a is None or b is None or not b else round(a / b, 3)
+
+    bridge, plain = get(quiet, "composed_realtime_bridge", "miss_fraction"), get(quiet, "composed_realtime",
+                                                                                   "miss_fraction")
+    tick_us = ratio(1e6, get(quiet, "lockstep", "rate_hz"))
+    work_us, round_trip_us = get(quiet, "in_process_bound", "work_per_tick_us"), ratio(1e6, get(quiet, "pingpong",
+                                                                                               "rate_hz"))
+    figures = {
+        "composed_lockstep_over_two_process": ratio(get(quiet, "composed_lockstep", "rate_hz"),
+                                                    get(quiet, "lockstep", "rate_hz")),
+        "composed_lockstep_over_bound": ratio(get(quiet, "composed_lockstep", "rate_hz"),
+                                              get(quiet, "in_process_bound", "steps_per_s")),
+        "composed_realtime_miss_fraction_quiet": plain,
+        "composed_realtime_miss_fraction_loaded": get(loaded, "composed_realtime", "miss_fraction"),
+        "composed_realtime_p99_us_quiet": get(quiet, "composed_realtime", "latency_p99_us"),
+        "composed_bridge_added_miss_points": None if bridge is None or plain is None else
+        round(100 * (bridge - plain), 3),
+        "two_process_middleware_over_pingpong": None if None in (tick_us, work_us) else
+        ratio(tick_us - work_us, round_trip_us),
+        "two_process_realtime_miss_fraction_quiet": get(quiet, "realtime", "miss_fraction"),
+        "two_process_fifo_miss_fraction_loaded": get(fifo, "realtime", "miss_fraction"),
+    }
+    out = {}
+    for key, (goal, at_most) in LANE_GOALS.items():
+        value = figures[key]
+        out[key], out[f"{key}_goal"] = value, goal
+        out[f"{key}_met"] = None if value is None else (value <= goal if at_most else value >= goal)
+    return out
 
 
 def _stop(launcher, process) -> None:
@@ -248,6 +381,7 @@ def run(args) -> dict:
         with client:
             _configs(client, launcher, args, sim, priorities, loads, result, latencies)
     result["goals_met"] = _goals(result)
+    result.update(lane_goals(result["runs"]))
     if args.png and latencies:
         result["latency_png"] = _save_png(latencies, Path(args.png))
     result["load_avg_1min"] = round(os.getloadavg()[0], 2)

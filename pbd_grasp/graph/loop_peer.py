@@ -11,7 +11,7 @@ import time
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan
 
 from pbd_grasp.graph.client import GraphClient, GraphTimeout
-from pbd_grasp.lane.lockstep import SPIN_S
+from pbd_grasp.lane.lockstep import COMPOSED_ROUNDS, SPIN_S
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import plan_message
@@ -27,9 +27,11 @@ class LockstepPeer:
     Args:
         client: the GraphClient whose node publishes and subscribes.
         spin_s: busy-poll window of the lane [s].
+        hosted: lane subscriptions of a node of this process (the controller as cell_container hosts it:
+            the composed lane), served by the same FastLane before the command.
     """
 
-    def __init__(self, client: GraphClient, spin_s: float = SPIN_S):
+    def __init__(self, client: GraphClient, spin_s: float = SPIN_S, hosted: tuple = ()):
         self.client = client
         node = client.node
         self.plan_id = ""  # the episode whose commands are taken ('' = the ping-pong's, which names none)
@@ -42,7 +44,8 @@ class LockstepPeer:
         self.state_out = StatePublisher(node)
         self.plan_pub = node.create_publisher(GraspPlan, "/hand/episode", LATCHED)
         self._cmd_sub = command_subscription(node, self._on_command)
-        self.lane = FastLane([self._cmd_sub], client.executor, spin_s=spin_s)
+        self.lane = FastLane([*hosted, self._cmd_sub], client.executor, spin_s=spin_s,
+                             max_rounds=COMPOSED_ROUNDS if hosted else 0)
 
     def close(self) -> None:
         """Remove the peer's publishers and subscription from the client's node."""

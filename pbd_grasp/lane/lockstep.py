@@ -29,6 +29,8 @@ SPIN_S = 0.0005
 RT_PRIORITY = 0
 # The executor of a 1 kHz node is polled at least this often while lockstep messages flow [s].
 SLOW_PERIOD_S = 0.01
+# Rounds of a FastLane drain when the lane's nodes share a process (they answer each other at once).
+COMPOSED_ROUNDS = 8
 # Real time: a command later than this after its state's due time counts as late [s].
 LATE_S = 0.0005
 # A state more than this many ticks ahead of the last one answered is not of this episode.

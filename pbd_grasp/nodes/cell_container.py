@@ -24,13 +24,14 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import sys
 import traceback
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from pbd_grasp.lane.lockstep import SLOW_PERIOD_S
+from pbd_grasp.lane.lockstep import COMPOSED_ROUNDS, SLOW_PERIOD_S
 from pbd_grasp.parameters.cell_container import FAILED_PREFIX, SCHEMA
 from pbd_grasp.ros.cell_node import (
     ACK_WAIT_S,
@@ -50,9 +51,15 @@ NODE_CLASSES = {"hand_sim": ("pbd_grasp.nodes.hand_sim", "HandSimNode"),
                 "grasp_classifier": ("pbd_grasp.nodes.grasp_classifier", "GraspClassifierNode"),
                 "object_recognizer": ("pbd_grasp.nodes.object_recognizer", "ObjectRecognizerNode"),
                 "grasp_mapper": ("pbd_grasp.nodes.grasp_mapper", "GraspMapperNode")}
-# Lane rounds per FastLane.drain: a round is one message per subscription; a tick takes two or three.
-LANE_ROUNDS = 8
 IDLE_WAIT_S = 0.05  # executor wait while no episode runs [s]
+# Fast DDS transports of the container's participant (unless the environment sets them): UDP only.
+# Its lane publishes as fast as it computes (~3,000-5,000 ticks/s, four messages a tick); through
+# Fast DDS's shared-memory transport (512 KB per participant with localhost-only discovery) a
+# reader in another process then stopped receiving (a recorder kept 879 of 2,000 states and missed
+# /grasp/result), and the cell's graph client missed the hosted nodes' names for 60 s, 3 of 3
+# times at load 13-16 here; over UDP loopback 3 of 3 ran whole. Messages between the hosted nodes
+# never use a transport (Fast DDS delivers within the process).
+TRANSPORTS_VARIABLE, TRANSPORTS = "FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"
 
 
 class ContainerNode(CellNode):
@@ -84,7 +91,7 @@ def lane_spin(nodes: dict[str, CellNode], executor):
         return lambda: executor.spin_once(timeout_sec=IDLE_WAIT_S)
     spin_node = hand or controller
     lane = FastLane(subs, executor, spin_s=spin_node.p["spin_s"], logger=spin_node.get_logger(),
-                    max_rounds=LANE_ROUNDS)
+                    max_rounds=COMPOSED_ROUNDS)
 
     def spin() -> None:
         lane.spin_s = spin_node.p["spin_s"]
@@ -131,6 +138,7 @@ def _stop(nodes: dict[str, CellNode], executor) -> None:
 def main(args=None) -> int:
     """Host the `nodes` until Ctrl-C, SIGTERM or external shutdown (exit 0); 2 for a bad start, 1 when
     a hosted node raised."""
+    os.environ.setdefault(TRANSPORTS_VARIABLE, TRANSPORTS)
     stop = init_ros(args)
     executor = SingleThreadedExecutor()
     nodes: dict[str, CellNode] = {}

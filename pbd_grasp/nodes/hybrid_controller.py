@@ -34,8 +34,9 @@ from pbd_grasp.vocabulary import TICK_S
 class HybridControllerNode(CellNode):
     """Thin wrapper: messages -> ControllerEpisodes (HybridController.update) -> HandCommand."""
 
-    def __init__(self) -> None:
-        super().__init__("hybrid_controller")
+    def __init__(self, **node_options) -> None:
+        """node_options: rclpy Node keywords (context, parameter_overrides) for a host process."""
+        super().__init__("hybrid_controller", **node_options)
         self.p = declare(self, SCHEMA, self._apply)
         self.loop = ControllerEpisodes(ControllerParams.from_dict(self.p))
         self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
