@@ -13,6 +13,7 @@ from command import Command, assert_all_stopped, nodes_of
 
 from pbd_grasp.bag import read_metadata
 from pbd_grasp.parameters.cell_container import HOSTABLE
+from pbd_grasp.ros.cell_node import INFRASTRUCTURE_TOPICS
 from pbd_grasp.viz.demo_outputs import topic_counts
 from pbd_grasp.vocabulary import FORCE_CLOSURE
 
@@ -37,7 +38,9 @@ def test_a_composed_grasp_reaches_force_closure_and_records_what_the_two_process
     apart, apart_counts, apart_topics = _grasp(tmp_path, "apart")
     assert composed["outcome"] == apart["outcome"] == FORCE_CLOSURE
     assert composed["sim_time_s"] == apart["sim_time_s"]
-    assert composed_topics == apart_topics  # the same graph: names, types, QoS
+    # the same graph: names, types, QoS (rclpy's own /rosout, /parameter_events: one more publisher, the container's)
+    cell = [t for t in apart_topics if t not in INFRASTRUCTURE_TOPICS]
+    assert {t: composed_topics[t] for t in cell} == {t: apart_topics[t] for t in cell}
     assert set(composed_counts) == set(apart_counts)
     # each tick's state pair once (plus re-sends after 20 ms without a command, each answered again)
     for counts, summary in ((composed_counts, composed), (apart_counts, apart)):
