@@ -14,7 +14,7 @@ from pbd_grasp.graph.processes import NodeDied
 from pbd_grasp.ros.qos import CAMERA, reader
 
 NODES = ("glove", "grasp_classifier", "object_recognizer", "grasp_mapper", "hand_sim", "hybrid_controller",
-         "recorder", "player", "foxglove_bridge")
+         "recorder", "player", "foxglove_bridge", "cell_container")
 
 
 @pytest.mark.parametrize("node", NODES)
