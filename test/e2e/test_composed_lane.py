@@ -19,7 +19,6 @@ from pbd_grasp.vocabulary import FORCE_CLOSURE
 
 GRASP = ("grasp", "--object", "rice_box", "--grasp", "wrap", "--approach", "1.5708", "0", "0", "--duration", "2",
          "--json")
-LANE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command")
 ONCE_TOPICS = ("/hand/episode", "/grasp/result")
 
 
