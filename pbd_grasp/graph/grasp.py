@@ -21,7 +21,7 @@ from pathlib import Path
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
-from pbd_grasp.graph.client import private_client, shared_client
+from pbd_grasp.graph.client import START_S, private_client, shared_client
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery, start_nodes
 from pbd_grasp.graph.roles import wait_for_roles
@@ -29,10 +29,11 @@ from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import stamp_s
 
 NODES = SIDES["robot"]
-START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
-MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+# Then until hand_sim's and the controller's writers have matched them [s]: a match is known only to the
+# writer's own process (pbd_grasp.ros.matching), not to this client, so this one wait stays a sleep.
+MATCH_SETTLE_S = 0.5
 # The parameters `execute` sets per grasp: a --params-file may not set them.
 PER_RUN = {"recorder": ("output",), "hybrid_controller": ("episode_log_dir",),
            "hand_sim": ("object_names", "realtime", "object_poses", "variant", "camera_rate_hz", "snapshot_dir")}
