@@ -7,6 +7,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP
 from pbd_grasp.graph.roles import ROLES, parse_roles
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
@@ -45,6 +46,8 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    parser.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                        help=COMPOSE_HELP)
     parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                         help="parameters of the started nodes over config/<node>.yaml: sections '<node>: "
                              "ros__parameters: {name: value}' (docs/parameters.md); refused naming a bad one")
@@ -86,7 +89,8 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, external=args.external, params=args.params, domain_id=args.domain_id)
+                       bridge=args.bridge, external=args.external, params=args.params, domain_id=args.domain_id,
+                       compose=args.compose)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -19,7 +19,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from pbd_grasp.cli.demo import REMOTE_HELP, external_roles
-from pbd_grasp.graph.processes import SIDES
+from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP, SIDES
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
@@ -67,6 +67,8 @@ def register(subparsers) -> None:
     p.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                    help="parameters of hand_sim, hybrid_controller and the recorder over config/<node>.yaml "
                         "(docs/parameters.md); refused naming a bad one")
+    p.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                   help=COMPOSE_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -118,7 +120,7 @@ def run(args) -> int:
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
                       domain_id=args.domain_id, progress=say, bag=bag, external=args.external,
-                      params=args.params)
+                      params=args.params, compose=args.compose)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3
