@@ -28,7 +28,9 @@ def _grasp(tmp_path, name: str, *extra: str) -> tuple[dict, dict, dict]:
     grasp = Command(*GRASP, "--bag", str(bag), *extra)
     assert grasp.finish(240.0) == 0, grasp.text()
     summary = json.loads(grasp.text("out"))
-    topics = {t.name: (t.type, t.offered_qos_profiles) for t in read_metadata(bag).topics}
+    # type and the distinct QoS offered (a topic of two publishers lists one profile per publisher it saw)
+    topics = {t.name: (t.type, sorted({json.dumps(q, sort_keys=True) for q in t.offered_qos_profiles}))
+              for t in read_metadata(bag).topics}
     return summary, topic_counts(bag), topics
 
 
@@ -40,7 +42,7 @@ def test_a_composed_grasp_reaches_force_closure_and_records_what_the_two_process
     # the same graph: names, types, QoS (rclpy's own /rosout, /parameter_events: one more publisher, the container's)
     cell = [t for t in apart_topics if t not in INFRASTRUCTURE_TOPICS]
     assert {t: composed_topics[t] for t in cell} == {t: apart_topics[t] for t in cell}
-    assert set(composed_counts) == set(apart_counts)
+    assert set(composed_counts) - set(INFRASTRUCTURE_TOPICS) == set(apart_counts) - set(INFRASTRUCTURE_TOPICS)
     # each tick's state pair once (plus re-sends after 20 ms without a command, each answered again)
     for counts, summary in ((composed_counts, composed), (apart_counts, apart)):
         assert counts["/hand/joint_states"] == counts["/hand/tactile"] >= round(summary["sim_time_s"] * 1000)
