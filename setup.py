@@ -49,5 +49,14 @@ setup(
     entry_points={
         "console_scripts": [f"{node} = {PACKAGE}.nodes.{node}:main" for node in NODES]
         + ["pbd-grasp = pbd_grasp.cli:main"],
+        # Plug-ins found by name (pbd_grasp.control.registry); a user's package declares its own.
+        "pbd_grasp.control_laws": [
+            "hybrid = pbd_grasp.control.hybrid:HybridController",
+            "position = pbd_grasp.control.position:PositionLaw",
+        ],
+        "pbd_grasp.grasp_classifiers": [
+            "logistic = pbd_grasp.grasp_recognition.classifier:GraspClassifier",
+            "knn = pbd_grasp.grasp_recognition.knn:NearestNeighbours",
+        ],
     },
 )

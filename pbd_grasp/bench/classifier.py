@@ -1,11 +1,12 @@
 """Grasp recognition on held-out demonstrators: accuracy, confusion matrix, latency, variability sweep.
 
-The main result evaluates the shipped model (models/grasp_classifier/model.npz, trained on
-demonstrators 0..23) on demonstrators from 1000 on, streamed sample by sample through the live
-segmenter. Also: replay invariance (the same demonstrations with stamps stretched 0.5x / 2x), how well
-the segmented hold phase matches the true grasp phase, trivial-cue baselines (object alone, duration
-alone: they must stay near chance), and a sweep of the variability scale where each step trains and
-tests on its own population.
+The main result evaluates the shipped model of the first --classifier (default logistic:
+models/grasp_classifier/model.npz, trained on demonstrators 0..23) on demonstrators from 1000 on,
+streamed sample by sample through the live segmenter; `side_by_side` gives every --classifier's held-out
+accuracy and latency (segmenting the last sample + classifying) on the same segments. Also: replay
+invariance (the same demonstrations with stamps stretched 0.5x / 2x), how well the segmented hold phase
+matches the true grasp phase, trivial-cue baselines (object alone, duration alone: they must stay near
+chance), and a sweep of the variability scale where each step trains and tests on its own population.
 """
 from __future__ import annotations
 
@@ -15,7 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.grasp_recognition import models
 from pbd_grasp.infra import argtypes as _args
+from pbd_grasp.infra import plugins
 
 
 def add_arguments(parser) -> None:
@@ -23,7 +26,11 @@ def add_arguments(parser) -> None:
                         help="held-out demonstrators (default %(default)s)")
     parser.add_argument("--trials", type=_args.count(1, 1000), default=3, help="demonstrations per type and person")
     parser.add_argument("--seed", type=_args.seed, default=1, help="seed of the test plan")
-    parser.add_argument("--model", default=None, help="model file (default: the package model)")
+    parser.add_argument("--classifier", nargs="+", type=plugins.argument(models.GROUP, models.KIND, models.REQUIRED),
+                        default=None, metavar="NAME",
+                        help="classifier models compared (default: every installed one, logistic first)")
+    parser.add_argument("--model", default=None, help="model file of the first classifier (default: its package "
+                                                      "file)")
     parser.add_argument("--scales", default="0.5,1,1.5,2,2.5,3",
                         help="variability scales of the sweep, comma separated ('' = no sweep)")
     parser.add_argument("--sweep-train-demonstrators", type=_args.count(1, 10_000), default=20)
@@ -39,11 +46,11 @@ def _percentiles_ms(values_s) -> dict:
             "max": float(v.max()), "mean": float(v.mean())}
 
 
-def _held_out(model, specs, variability, config) -> dict:
-    """Stream every spec; time the sample that ends each demonstration (segment + classify)."""
+def _held_out(model, specs, variability, config, segments: list) -> dict:
+    """Stream every spec; time the sample that ends each demonstration (segment + classify). Appends
+    (features, true class index, segmenting time [s]) of every segmented demonstration to `segments`."""
     from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter
     from pbd_grasp.grasp_recognition.training import generate
-
 
     truth, predicted, latency_s, per_sample_s, overlap, failures = [], [], [], [], [], 0
     for spec in specs:
@@ -53,16 +60,18 @@ def _held_out(model, specs, variability, config) -> dict:
         for t, q, quat in zip(demo.time_s, demo.joint_rad, demo.wrist_quat_xyzw):
             start = time.perf_counter()
             segment = segmenter.push(float(t), q, quat)
+            pushed = time.perf_counter()
             if segment is not None:
                 prediction = model.predict(segment.features)
                 latency_s.append(time.perf_counter() - start)
-                found.append((segment, prediction))
+                found.append((segment, prediction, pushed - start))
             else:
-                per_sample_s.append(time.perf_counter() - start)
+                per_sample_s.append(pushed - start)
         if len(found) != 1:
             failures += 1
             continue
-        segment, prediction = found[0]
+        segment, prediction, push_s = found[0]
+        segments.append((segment.features, GRASP_NAMES.index(spec.grasp_type), push_s))
         truth.append(GRASP_NAMES.index(spec.grasp_type))
         predicted.append(GRASP_NAMES.index(prediction.grasp_type))
         common = min(segment.grasp_end_s, demo.grasp_end_s) - max(segment.grasp_start_s, demo.grasp_start_s)
@@ -80,10 +89,29 @@ def _held_out(model, specs, variability, config) -> dict:
             "per_sample_us_p99": float(np.percentile(per_sample_s, 99) * 1e6)}
 
 
+def _side_by_side(names, first, segments) -> dict:
+    """Held-out accuracy and latency [ms] (the first model's segmenting time of each demonstration plus
+    this model's classification) of each classifier in `names` (its package model; `first` is the
+    first's model) on the same `segments`."""
+    out = {}
+    for name in names:
+        model = first if name == names[0] else models.load(name)
+        right, latency_s = 0, []
+        for features, truth, push_s in segments:
+            start = time.perf_counter()
+            guess = model.predict(features)
+            latency_s.append(push_s + time.perf_counter() - start)
+            right += GRASP_NAMES.index(guess.grasp_type) == truth
+        ms = _percentiles_ms(latency_s)
+        out[name] = {"description": models.model_class(name).DESCRIPTION,
+                     "accuracy": right / len(segments) if segments else 0.0,
+                     "latency_ms_p50": ms["p50"], "latency_ms_p99": ms["p99"], "demonstrations": len(segments)}
+    return out
+
+
 def _replay_invariance(model, specs, variability, config) -> dict:
     """Share of demonstrations classified identically with stamps x0.5 and x2 (= played 2x / 0.5x)."""
     from pbd_grasp.grasp_recognition.training import generate, segment_stream
-
 
     same = 0
     for spec in specs:
@@ -135,21 +163,22 @@ def _save_png(confusion, accuracy, path: Path) -> str:
 def run(args) -> dict:
     from pbd_grasp.glove.demonstrator import Variability
     from pbd_grasp.grasp_recognition import TEST_DEMONSTRATOR_START
-    from pbd_grasp.grasp_recognition.classifier import GraspClassifier
     from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
     from pbd_grasp.grasp_recognition.training import build_dataset, fit, plan_demonstrations
 
-
     started = time.perf_counter()
+    names = args.classifier or sorted(models.installed(), key=lambda n: n != models.DEFAULT_CLASSIFIER)
     variability, config = Variability.default(), SegmenterConfig.default()
-    model = GraspClassifier.load(args.model)
+    model = models.load(names[0], args.model)
     test_people = range(TEST_DEMONSTRATOR_START, TEST_DEMONSTRATOR_START + args.test_demonstrators)
     specs = plan_demonstrations(test_people, args.trials, args.seed)
-    result = {"held_out": _held_out(model, specs, variability, config),
+    segments: list = []
+    result = {"classifier": names[0], "held_out": _held_out(model, specs, variability, config, segments),
               "class_names": list(GRASP_NAMES),
               "replay": _replay_invariance(model, specs[:: max(len(specs) // 20, 1)], variability, config),
               "goal": {"accuracy": 0.97, "latency_ms": 10.0}}
     result["accuracy"] = result["held_out"]["accuracy"]
+    result["side_by_side"] = _side_by_side(names, model, segments)
     sweep = []
     for scale in [float(s) for s in args.scales.split(",") if s.strip()]:
         var = variability.scaled(scale)
@@ -158,7 +187,7 @@ def run(args) -> dict:
         test = build_dataset(plan_demonstrations(
             range(TEST_DEMONSTRATOR_START, TEST_DEMONSTRATOR_START + args.sweep_test_demonstrators),
             args.sweep_trials, args.seed + 200), var, config)
-        clf = fit(train[0], train[1])
+        clf = fit(train[0], train[1], names[0])
         step = {"scale": scale, "accuracy": float(np.mean(clf.predict_proba(test[0]).argmax(1) == test[1])),
                 "train": len(train[1]), "test": len(test[1]), "unsegmented": train[4] + test[4]}
         if scale == 1.0:

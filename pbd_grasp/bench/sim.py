@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.control import DEFAULT_LAW, LawRunner, Setpoints
 from pbd_grasp.infra import argtypes as _args
-from pbd_grasp.parameters import load_node_params
+from pbd_grasp.learning.execution import make_controller
+from pbd_grasp.parameters.hybrid_controller import configured_law
 from pbd_grasp.vocabulary import PLACED, Approach, ObjectPlacement, TablePose
 
 if TYPE_CHECKING:
@@ -59,7 +60,7 @@ def _placed(target: str, variant: str) -> HandSimulator:
     return sim
 
 
-def _grasp(sim: HandSimulator, controller: HybridController, steps: int) -> tuple[float, float]:
+def _grasp(sim: HandSimulator, controller: LawRunner, steps: int) -> tuple[float, float]:
     import mujoco
 
     """Run `steps` controlled steps; (wall time [s], of which inside mj_step [s] by MuJoCo's timer)."""
@@ -75,8 +76,7 @@ def _grasp(sim: HandSimulator, controller: HybridController, steps: int) -> tupl
 def run(args) -> dict:
     result = {"goal_steps_per_s": GOAL_STEPS_PER_S, "variant": args.variant, "repeats": args.repeats,
               "load_avg_1min_start": round(os.getloadavg()[0], 2)}
-    params = ControllerParams.from_dict(load_node_params("hybrid_controller"))
-    controller = HybridController(params)
+    controller = make_controller(DEFAULT_LAW, configured_law(DEFAULT_LAW))
     rates, closes = [], []
     for target, (approach, preshape) in CASES.items():
         walls, physics = [], []

@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from pbd_grasp.control import registry
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.learning import sweep
 from pbd_grasp.parameters import load_node_params
@@ -57,12 +58,13 @@ def add_arguments(parser) -> None:
                         metavar=("N_THETA", "N_PHI", "N_PSI"),
                         help="sweep grid (default config/experience.yaml: 9 17 9)")
     parser.add_argument("--skip-sweeps", action="store_true", help="only the one-core timing")
+    registry.add_law_argument(parser, "the dynamic grasps and sweeps")
 
 
 def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
     grid = approaches.configured_grid(settings, args.grid)
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
-                            early_stop="default" if early_stop else "")
+                            early_stop="default" if early_stop else "", law=args.law)
 
 
 def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:
@@ -225,7 +227,7 @@ def run(args) -> dict:
     settings = load_node_params("experience")
     progress = not args.json
     result = {"object": args.object, "variant": args.variant, "workers": args.workers,
-              "scheduler": args.scheduler, "goals": GOALS,
+              "scheduler": args.scheduler, "law": args.law, "goals": GOALS,
               "dynamic_grasp": {"grasp": args.dynamic_grasp,
                                 "five_s": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC), args.single),
                                 "early_stop": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC, True),

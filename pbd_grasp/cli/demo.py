@@ -6,6 +6,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from pbd_grasp.control import registry
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.graph.processes import CELL_NODES, SIDES, expand_nodes
 from pbd_grasp.infra import argtypes as _args
@@ -40,6 +41,7 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    registry.add_law_argument(parser, "hybrid_controller (its parameter law)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -49,6 +51,7 @@ def check(args) -> None:
     args.remote = expand_nodes(args.remote)
     if args.realtime and "hand_sim" in args.remote:
         raise ValueError("--realtime needs hand_sim here: start the remote one with realtime:=true instead")
+    registry.check_started_here(args.law, args.remote)
 
 
 def run(args) -> int:
@@ -63,7 +66,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, remote=args.remote)
+                       bridge=args.bridge, remote=args.remote, law=args.law)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -16,6 +16,7 @@ import os
 import sys
 from dataclasses import replace
 
+from pbd_grasp.control import registry
 from pbd_grasp.graph.processes import SIDES
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.robot import limits
@@ -59,6 +60,7 @@ def register(subparsers) -> None:
     p.add_argument("--remote", nargs="+", choices=SIDES["robot"] + ("robot",), default=(), metavar="NODE",
                    help="hand_sim and/or hybrid_controller run on another host (`pbd-grasp nodes NODE` there, same "
                         "ROS_DOMAIN_ID): wait for them instead of starting them; discovery as the environment says")
+    registry.add_law_argument(p, "the hybrid_controller started here (its parameter law)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -70,6 +72,7 @@ def check(args) -> None:
     args.remote = expand_nodes(args.remote)
     if "hybrid_controller" in args.remote and args.plot:
         raise ValueError("--plot needs the controller's episode log: hybrid_controller must run here, not --remote")
+    registry.check_started_here(args.law, args.remote)
     planned_grasp(args)
 
 
@@ -103,7 +106,7 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote)
+                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote, law=args.law)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3

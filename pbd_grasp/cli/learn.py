@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import sys
 
+from pbd_grasp.control import registry
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.learning import sweep
 from pbd_grasp.learning.early_stop import NAMED_RULES
@@ -54,9 +55,17 @@ def register(subparsers) -> None:
                         "~99 %% of the rice-box runs), 'fast' (no second look at a grasp at rest that is not "
                         "force closure: ~98 %%, ~15 %% less simulated time) or 'strict' (every grasp held with "
                         "slower joints: 99.5 %%, the slowest); `pbd-grasp bench stopping` measures them")
+    registry.add_law_argument(p, "the dynamic episodes (its values of config/hybrid_controller.yaml; the "
+                                 "database keeps the rows of each law and its parameters apart)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, check=check)
+
+
+def check(args) -> None:
+    """A control law other than the default runs dynamic episodes only."""
+    if args.law != registry.DEFAULT_LAW and args.mode == KINEMATIC:
+        raise ValueError(f"--law {args.law} needs --mode dynamic (kinematic closes run no control law)")
 
 
 def settings_from(args) -> dict:
@@ -95,7 +104,7 @@ def run(args) -> int:
     db = args.db or experience.default_db_path()
     todo = make_approaches(args, settings)
     jobs = sweep.learn_jobs(args.object, args.grasp, args.mode, args.variant, todo, settings,
-                            args.mapping, early_stop=args.early_stop)
+                            args.mapping, early_stop=args.early_stop, law=args.law)
     report = sweep.run_sweep(jobs, db, workers=args.workers, scheduler=args.scheduler,
                              progress=not args.no_progress, desc=f"learn {args.object}/{args.grasp}/{args.mode}")
     if args.json:
@@ -104,6 +113,7 @@ def run(args) -> int:
                           "wall_time_s": report.wall_time_s, "ran_on": report.ran_on}))
     else:
         print(summary(report, len(todo)))
-        best = experience.best_approach(db, args.object, args.grasp, args.variant, args.mode)
+        law = jobs[0].law_identity if jobs else ""
+        best = experience.best_approach(db, args.object, args.grasp, args.variant, args.mode, law=law)
         print(f"best approach: {best}" if best else "no force-closure grasp learned", file=sys.stdout)
     return 0

@@ -1,6 +1,12 @@
-"""Hybrid force/position grasp control (paper section 3): parameters and the control law.
-Plain Python; may import robot/ and the vocabulary."""
-from pbd_grasp.control.hybrid import HybridController, Setpoints
-from pbd_grasp.control.params import PAPER_T, ControllerParams
+"""Grasp control: the control-law interface (law), the laws by name (registry: entry points of group
+`pbd_grasp.control_laws`), the runner that steps any law safely (runner), and the laws of the tree:
+`hybrid` (paper section 3: hybrid, params) and `position` (position). Plain Python; may import
+pbd_grasp.parameters (the schema language), robot/ and the vocabulary.
 
-__all__ = ["PAPER_T", "ControllerParams", "HybridController", "Setpoints"]
+Outside this package only the interface is used: law names, `registry.make`, `LawRunner`, `Setpoints`.
+"""
+from pbd_grasp.control.law import ControlLaw, Setpoints
+from pbd_grasp.control.registry import DEFAULT_LAW, LawNotFound
+from pbd_grasp.control.runner import LawRunner, Watchdog
+
+__all__ = ["DEFAULT_LAW", "ControlLaw", "LawNotFound", "LawRunner", "Setpoints", "Watchdog"]

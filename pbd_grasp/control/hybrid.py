@@ -16,52 +16,34 @@ the law gives bitwise the numbers of the numpy version it replaced.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
-from pbd_grasp.control.params import ControllerParams
-from pbd_grasp.robot import limits
-from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED, WATCHDOG
-
-# The bounds of a plausible state (limits.hand_state), unpacked for the per-tick check.
-_S_LO, _S_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.SPREAD_RANGE_RAD, (-1, 1)))
-_P_LO, _P_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.PROXIMAL_RANGE_RAD, (-1, 1)))
-_F_HI = limits.MAX_PAD_FORCE_N
-
-
-@dataclass(frozen=True)
-class Setpoints:
-    """Set-points of one grasp.
-
-    spread_rad: desired spread x_des[0] [rad] (the preshape's); force_n: grasp force set-point
-    for the total closure x-row [N] (paper: 5 N); centering_rad / stability_rad: x_des[2], x_des[3]
-    [rad], 0 = equal closing angles.
-    """
-
-    spread_rad: float
-    force_n: float = 5.0
-    centering_rad: float = 0.0
-    stability_rad: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("spread_rad", "force_n", "centering_rad", "stability_rad"):
-            if not math.isfinite(float(getattr(self, name))):
-                raise ValueError(f"set-point {name} must be finite, got {getattr(self, name)!r}")
-        if self.force_n <= 0.0:
-            raise ValueError(f"set-point force_n must be > 0, got {self.force_n!r}")
+from pbd_grasp.control.law import Setpoints
+from pbd_grasp.control.params import HYBRID_PARAMETERS, ControllerParams
+from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED
 
 
 class HybridController:
-    """Hybrid force/position control of the BarrettHand (spread, f1, f2, f3).
+    """Hybrid force/position control of the BarrettHand (spread, f1, f2, f3): the control law `hybrid`
+    (pbd_grasp.control.law; run by pbd_grasp.control.runner.LawRunner, which checks its inputs).
 
-    Usage: `configure(params)` once (or construct with params), `reset(setpoints)` per grasp,
-    `update(q_rad, tactile_n, time_s)` every tick, `check_watchdog(now_s)` from a timer.
+    Usage: `configure(values)` once (or construct with params), `reset(setpoints)` per grasp,
+    `update(q_rad, tactile_n, time_s)` every tick.
     """
+
+    PARAMETERS = HYBRID_PARAMETERS
+    DESCRIPTION = "hybrid force/position control of paper eqs. 1-2: closure force to the set-point, spread by position"
+
+    @staticmethod
+    def check(values: Mapping[str, Any]) -> None:
+        """ValueError when the values do not make valid ControllerParams (e.g. a singular T)."""
+        ControllerParams.from_dict(values)
 
     def __init__(self, params: ControllerParams | None = None) -> None:
         self._cmd = np.zeros(4)  # returned command [N m]
-        self._safe = np.zeros(4)  # watchdog command [N m]
         self.configure(params or ControllerParams())
         self._stage = IDLE
         self.setpoints: Setpoints | None = None
@@ -69,14 +51,21 @@ class HybridController:
         self._clear_episode()
 
     # ----------------------------------------------------------------- configuration
-    def configure(self, params: ControllerParams) -> None:
-        """Take new parameters (already validated by ControllerParams); keeps the episode state.
+    def configure(self, params: ControllerParams | Mapping[str, Any]) -> None:
+        """Take new parameters (a ControllerParams, or its fields by name: validated here); keeps the
+        episode state. The plan's gains (`reset`) apply over them for one episode.
 
         Unpacks for the tick: T and T^T (16 floats each, row-major), the diagonal of D and the
         torque limits (4 floats each) and the filter's time constant tau = 1 / (2 pi f_c) [s].
         """
+        if isinstance(params, Mapping):
+            params = ControllerParams.from_dict(params)
         if not isinstance(params, ControllerParams):
-            raise TypeError(f"params must be ControllerParams, got {type(params).__name__}")
+            raise TypeError(f"params must be ControllerParams or a mapping, got {type(params).__name__}")
+        self.configured = params
+        self._use(params)
+
+    def _use(self, params: ControllerParams) -> None:
         self.params = params
         self._T = tuple(params.transform.reshape(-1).tolist())
         self._Tt = tuple(params.transform.T.reshape(-1).tolist())
@@ -85,9 +74,11 @@ class HybridController:
         self._tau_s = 1.0 / (2.0 * math.pi * params.filter_cutoff_hz)
 
     def reset(self, setpoints: Setpoints) -> None:
-        """Start a grasp: phase closing, filter cleared, statistics of the episode cleared."""
+        """Start a grasp: the configured parameters with the plan's gains unless all 0, phase
+        closing, filter cleared, statistics of the episode cleared."""
         if not isinstance(setpoints, Setpoints):
             raise TypeError(f"setpoints must be Setpoints, got {type(setpoints).__name__}")
+        self._use(self.configured.with_gains(setpoints.gains) if any(setpoints.gains) else self.configured)
         self.setpoints = setpoints
         self._x_des = (float(setpoints.spread_rad), 0.0, float(setpoints.centering_rad),
                        float(setpoints.stability_rad))
@@ -95,20 +86,14 @@ class HybridController:
         self._clear_episode()
 
     def _clear_episode(self) -> None:
-        """Filter, errors, timing and the episode's statistics back to their start values."""
-        self.ticks = 0
-        self.rejected_inputs = 0
-        self.watchdog_trips = 0
+        """Filter, errors and timing back to their start values."""
         self.saturated_ticks = 0
-        self.last_rejection = ""
         self._cmd[:] = 0.0
         self._tac_f = (0.0, 0.0, 0.0)  # low-passed pad forces f1, f2, f3 [N]
         self._force_n = 0.0  # filtered closure force (T f_tactile)[1] [N]
         self._error = (0.0, 0.0, 0.0, 0.0)
         self._t0 = None
         self._last_time = None
-        self._last_fresh = None
-        self.watchdog_active = False
         self.settled = False
         self.failed = False
         self.failure = ""
@@ -122,9 +107,7 @@ class HybridController:
     # ----------------------------------------------------------------- outputs
     @property
     def phase(self) -> str:
-        """One of vocabulary.CONTROLLER_PHASES (watchdog and failed take precedence over the control stage)."""
-        if self.watchdog_active:
-            return WATCHDOG
+        """One of vocabulary.CONTROLLER_PHASES (failed takes precedence over the control stage)."""
         if self.failed:
             return FAILED
         if self.settled:
@@ -137,9 +120,9 @@ class HybridController:
         return self._force_n
 
     @property
-    def error(self) -> np.ndarray:
-        """e of eq. (2), last tick (4,): rows 1, 3, 4 [rad], row 2 [N] (a fresh array)."""
-        return np.array(self._error)
+    def error(self) -> tuple[float, float, float, float]:
+        """e of eq. (2), last tick (4,): rows 1, 3, 4 [rad], row 2 [N]."""
+        return self._error
 
     @property
     def command(self) -> np.ndarray:
@@ -147,37 +130,20 @@ class HybridController:
         return self._cmd
 
     # ----------------------------------------------------------------- the law
-    def update(self, q_rad, tactile_n, time_s: float, now_s: float | None = None) -> np.ndarray:
+    def update(self, q_rad: np.ndarray, tactile_n: np.ndarray, time_s: float) -> np.ndarray:
         """One control tick.
 
         Args:
-            q_rad: (4,) spread, f1, f2, f3 proximal angles [rad].
+            q_rad: (4,) spread, f1, f2, f3 proximal angles [rad] (checked by the runner).
             tactile_n: (3,) pad normal forces of f1, f2, f3 [N].
             time_s: time of this state [s] (simulated time); drives filter and phase timing.
-            now_s: time on the watchdog's clock [s] when the state arrived (default time_s).
         Returns:
-            (4,) joint torques [N m], saturated; the last safe command if the input is rejected
-            (wrong shape, NaN/Inf, an angle or pad force out of bounds: `limits.hand_state`; see
-            `rejected_inputs` / `last_rejection`).
+            (4,) joint torques [N m], saturated at torque_limit_nm.
         """
-        if type(q_rad) is not np.ndarray:
-            q_rad = np.asarray(q_rad, dtype=float)
-        if type(tactile_n) is not np.ndarray:
-            tactile_n = np.asarray(tactile_n, dtype=float)
-        if q_rad.shape != (4,) or tactile_n.shape != (3,):
-            return self.reject("q_rad must have shape (4,) and tactile_n (3,)")
-        q0, q1, q2, q3 = q_rad.tolist()
-        u1, u2, u3 = tactile_n.tolist()
-        if not math.isfinite(q0 + q1 + q2 + q3 + u1 + u2 + u3 + time_s):
-            return self.reject("NaN or Inf in q_rad, tactile_n or time_s")
-        if not (_S_LO <= q0 <= _S_HI and _P_LO <= q1 <= _P_HI and _P_LO <= q2 <= _P_HI and _P_LO <= q3 <= _P_HI
-                and 0.0 <= u1 <= _F_HI and 0.0 <= u2 <= _F_HI and 0.0 <= u3 <= _F_HI):
-            return self.reject(limits.hand_state((q0, q1, q2, q3), (u1, u2, u3)))
-        self._last_fresh = time_s if now_s is None else now_s
-        self.watchdog_active = False
-        self.ticks += 1
         if self._stage == IDLE:
             return self._cmd
+        q0, q1, q2, q3 = q_rad.tolist()
+        u1, u2, u3 = tactile_n.tolist()
         last = self._last_time
         dt = self.params.dt_s if last is None or time_s <= last else time_s - last
         self._last_time = time_s
@@ -265,30 +231,3 @@ class HybridController:
     def _fail(self, reason: str) -> None:
         self.failed = True
         self.failure = reason
-
-    def reject(self, reason: str) -> np.ndarray:
-        """Count a bad input (reason names it) and return the last safe command (4,) [N m]."""
-        self.rejected_inputs += 1
-        self.last_rejection = reason
-        return self._cmd
-
-    # ----------------------------------------------------------------- watchdog
-    def check_watchdog(self, now_s: float) -> np.ndarray | None:
-        """Safe command (4,) [N m] if no fresh state for more than watchdog_s, else None.
-
-        now_s is on the clock of `update`'s now_s (or time_s). 'hold' repeats the last command,
-        'open' drives the fingers open with open_torque_nm and leaves the spread unactuated.
-        Counts one trip per silence; the next valid update ends it.
-        """
-        if self._last_fresh is None or now_s - self._last_fresh <= self.params.watchdog_s:
-            return None
-        if not self.watchdog_active:
-            self.watchdog_active = True
-            self.watchdog_trips += 1
-            if self.params.watchdog_action == "open":
-                lim = self.params.torque_limit_nm
-                self._safe[:] = np.clip(np.array([0.0, -1.0, -1.0, -1.0]) * self.params.open_torque_nm,
-                                        -lim, lim)
-            else:
-                self._safe[:] = self._cmd
-        return self._safe

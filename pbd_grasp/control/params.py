@@ -1,4 +1,5 @@
-"""Parameters of the hybrid force/position grasp controller (paper section 3), validated at load.
+"""Parameters of the hybrid force/position grasp controller (paper section 3), validated at load, and
+their schema (HYBRID_PARAMETERS: the node hybrid_controller declares them under these names).
 
 Coordinates: q = (spread, f1, f2, f3 proximal) [rad] (vocabulary.HAND_DOF_NAMES);
 x = T q with T of paper eq. (1): x = (spread, total closure, centering offset, stability difference).
@@ -9,6 +10,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from pbd_grasp.parameters import Parameter
+from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import TICK_S
 
 # Paper eq. (1): rows = spread, total closure, centering (F1/F2 side vs. F3), stability (F1 vs. F2).
@@ -20,8 +23,6 @@ PAPER_T = np.array(
         [0.0, 1.0, -1.0, 0.0],
     ]
 )
-
-WATCHDOG_ACTIONS = ("hold", "open")
 
 
 @dataclass(frozen=True)
@@ -42,9 +43,6 @@ class ControllerParams:
     settle_hold_s: time the force must stay on target in the hold phase to be settled [s].
     close_timeout_s: no contact within this time after reset -> failed [s].
     lost_contact_s: closure force below the contact threshold this long after contact -> failed [s].
-    watchdog_s: no fresh state for this long -> safe command [s].
-    watchdog_action: 'hold' (repeat the last command) or 'open' (open the fingers).
-    open_torque_nm: finger torque magnitude of the 'open' safe command [N m].
     """
 
     transform: np.ndarray = field(default_factory=lambda: PAPER_T.copy())
@@ -59,9 +57,6 @@ class ControllerParams:
     settle_hold_s: float = 0.5
     close_timeout_s: float = 3.0
     lost_contact_s: float = 0.3
-    watchdog_s: float = 0.1
-    watchdog_action: str = "hold"
-    open_torque_nm: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "transform", _matrix("transform", self.transform))
@@ -70,9 +65,9 @@ class ControllerParams:
             self, "torque_limit_nm", _vector("torque_limit_nm", self.torque_limit_nm, minimum=0.0)
         )
         for name in ("close_force_n", "contact_threshold_n", "ramp_s", "settle_hold_s",
-                     "lost_contact_s", "open_torque_nm"):
+                     "lost_contact_s"):
             object.__setattr__(self, name, _scalar(name, getattr(self, name), minimum=0.0))
-        for name in ("filter_cutoff_hz", "dt_s", "close_timeout_s", "watchdog_s"):
+        for name in ("filter_cutoff_hz", "dt_s", "close_timeout_s"):
             object.__setattr__(
                 self, name, _scalar(name, getattr(self, name), minimum=0.0, strict=True)
             )
@@ -80,10 +75,6 @@ class ControllerParams:
             self, "settle_tolerance",
             _scalar("settle_tolerance", self.settle_tolerance, minimum=0.0, strict=True),
         )
-        if self.watchdog_action not in WATCHDOG_ACTIONS:
-            raise ValueError(
-                f"watchdog_action must be one of {WATCHDOG_ACTIONS}, got {self.watchdog_action!r}"
-            )
 
     @classmethod
     def from_dict(cls, values: dict) -> "ControllerParams":
@@ -137,3 +128,40 @@ def _scalar(name: str, value, minimum: float, strict: bool = False) -> float:
         op = ">" if strict else ">="
         raise ValueError(f"{name} must be finite and {op} {minimum}, got {value!r}")
     return v
+
+
+NEXT_EPISODE = " (takes effect at the next episode)"
+_D = ControllerParams()
+
+
+def _law(name, description, unit="", low=None, high=None, open_low=False, length=None):
+    default = getattr(_D, name)
+    default = default.reshape(-1).tolist() if hasattr(default, "reshape") else default
+    return Parameter(name, default, description + NEXT_EPISODE, unit, low, high, open_low, (), length,
+                     dynamic=True)
+
+
+HYBRID_PARAMETERS = (
+    _law("transform", "T of paper eq. (1), 16 values row-major: x = T q (spread, closure, centering, "
+         "stability); invertible", low=-100.0, high=100.0, length=16),
+    _law("gains", "diagonal of D: spread [N m/rad], closure force [N m/N], centering, stability [N m/rad]",
+         low=0.0, high=limits.MAX_GAIN, length=4),
+    _law("close_force_n", "closure-force set-point before contact (closing torque D[1] x this)", "N",
+         0.0, limits.MAX_FORCE_SETPOINT_N),
+    _law("contact_threshold_n", "filtered closure force that counts as first contact", "N",
+         0.0, limits.MAX_FORCE_SETPOINT_N),
+    _law("ramp_s", "ramp of the force set-point from the contact force to the grasp force", "s",
+         0.0, limits.MAX_EPISODE_S),
+    _law("filter_cutoff_hz", "cut-off of the first-order low-pass on the tactile pads", "Hz", 0.0, 500.0,
+         open_low=True),
+    _law("dt_s", "nominal tick, used when the state time does not advance", "s", 0.0, 0.1, open_low=True),
+    _law("torque_limit_nm", "saturation of each actuator torque (spread, f1, f2, f3)", "N m", 0.0, 10.0,
+         length=4),
+    _law("settle_tolerance", "|force - set-point| / set-point that counts as on target", "", 0.0, 1.0,
+         open_low=True),
+    _law("settle_hold_s", "on target this long in the hold phase -> settled", "s", 0.0, limits.MAX_EPISODE_S),
+    _law("close_timeout_s", "no contact this long after the start -> failed", "s", 0.0, limits.MAX_EPISODE_S,
+         open_low=True),
+    _law("lost_contact_s", "force below the contact threshold this long after contact -> failed", "s",
+         0.0, limits.MAX_EPISODE_S),
+)

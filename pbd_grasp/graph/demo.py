@@ -54,6 +54,7 @@ class DemoOptions:
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
     # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
     remote: tuple[str, ...] = ()
+    law: str = ""  # the control law of hybrid_controller ('' = its configured one; pbd-grasp laws)
 
 
 @dataclass
@@ -245,6 +246,8 @@ def node_parameters(node: str, opts: DemoOptions, bag_dir: Path, snapshot_dir: P
         return {"output": str(bag_dir)}
     if node == "hand_sim":
         return {"realtime": opts.realtime, "snapshot_dir": str(snapshot_dir)}
+    if node == "hybrid_controller" and opts.law:
+        return {"law": opts.law}
     return {}
 
 

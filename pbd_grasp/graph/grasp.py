@@ -37,11 +37,12 @@ EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None, remote: tuple[str, ...] = ()) -> dict:
+            bag: Path | None = None, remote: tuple[str, ...] = (), law: str = "") -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
-    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here)."""
+    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here); law: the
+    control law of the hybrid_controller started here ('' = its configured one)."""
     here = tuple(n for n in NODES if n not in remote)
     if "hand_sim" in remote and (realtime or snapshot):
         raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
@@ -60,7 +61,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
             result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
-                                    bag, here)
+                                    bag, here, law)
             stop_recorder_last(launcher)
     out = summary(result, status, time.perf_counter() - wall_start)
     if bag:
@@ -76,7 +77,7 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     return out
 
 
-def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, law):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
     `plan`; (its GraspResult, the controller's statuses of it)."""
     results = client.collect(GraspResult, "/grasp/result", EVENTS)
@@ -91,7 +92,7 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if "hand_sim" in here:
         launcher.start("hand_sim", sim_params)
     if "hybrid_controller" in here:
-        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)} | ({"law": law} if law else {}))
     waiting = [n for n in NODES if n not in here]
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))

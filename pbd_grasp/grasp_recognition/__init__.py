@@ -1,4 +1,5 @@
-"""Grasp recognition from glove + tracker streams: features, live segmentation, classifier, training.
+"""Grasp recognition from glove + tracker streams: features, live segmentation, the classifier models by
+name (models: entry points of group pbd_grasp.grasp_classifiers; classifier: logistic, knn), training.
 Plain Python; may import glove/ and the layers below it."""
 
 # The shipped model: demonstrators 0..TRAIN_DEMONSTRATORS-1, TRAIN_TRIALS demonstrations per type each;

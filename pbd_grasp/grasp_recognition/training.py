@@ -18,7 +18,7 @@ from pbd_grasp.glove.demonstration import Demonstration, generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.grasp_recognition import TEST_DEMONSTRATOR_START, TRAIN_DEMONSTRATORS, TRAIN_SEED, TRAIN_TRIALS
-from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+from pbd_grasp.grasp_recognition.models import DEFAULT_CLASSIFIER, model_class
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, Segment, SegmenterConfig
 from pbd_grasp.vocabulary import OBJECTS, TablePose
 
@@ -89,19 +89,9 @@ def build_dataset(specs, variability: Variability, config: SegmenterConfig):
             failures)
 
 
-def fit(x: np.ndarray, y: np.ndarray, c: float = 1.0) -> GraspClassifier:
-    """Fit the multinomial logistic regression (L2, inverse strength `c`) on X (N, F), y (N,)."""
-    from sklearn.linear_model import LogisticRegression
-
-    mean = x.mean(axis=0)
-    scale = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
-    model = LogisticRegression(C=c, max_iter=2000).fit((x - mean) / scale, y)
-    coef = np.zeros((len(GRASP_NAMES), x.shape[1]))
-    intercept = np.full(len(GRASP_NAMES), -1e3)  # a class absent from training is never predicted
-    coef[model.classes_] = model.coef_
-    intercept[model.classes_] = model.intercept_
-    return GraspClassifier(class_names=GRASP_NAMES, mean=mean, scale=scale, coef=coef,
-                           intercept=intercept)
+def fit(x: np.ndarray, y: np.ndarray, classifier: str = DEFAULT_CLASSIFIER):
+    """Fit classifier `classifier` (pbd_grasp.grasp_recognition.models) on X (N, F), y (N,)."""
+    return model_class(classifier).fit(x, y)
 
 
 __all__ = ["TEST_DEMONSTRATOR_START", "TRAIN_DEMONSTRATORS", "TRAIN_SEED", "TRAIN_TRIALS"]
@@ -109,13 +99,14 @@ __all__ = ["TEST_DEMONSTRATOR_START", "TRAIN_DEMONSTRATORS", "TRAIN_SEED", "TRAI
 
 def train_model(variability: Variability, config: SegmenterConfig,
                 demonstrators: int = TRAIN_DEMONSTRATORS, trials: int = TRAIN_TRIALS,
-                seed: int = TRAIN_SEED) -> tuple[GraspClassifier, dict]:
-    """Generate, segment and fit. Returns the classifier and a summary (counts, training accuracy)."""
+                seed: int = TRAIN_SEED, classifier: str = DEFAULT_CLASSIFIER) -> tuple[object, dict]:
+    """Generate, segment and fit classifier `classifier`. Returns the model and a summary (counts,
+    training accuracy)."""
     x, y, _, _, failures = build_dataset(plan_demonstrations(range(demonstrators), trials, seed),
                                          variability, config)
     if len(y) == 0:
         raise ValueError("no demonstration was segmented; check the segmentation parameters")
-    model = fit(x, y)
+    model = fit(x, y, classifier)
     accuracy = float(np.mean(model.predict_proba(x).argmax(axis=1) == y))
-    return model, {"demonstrators": demonstrators, "trials_per_type": trials, "seed": seed,
+    return model, {"classifier": classifier, "demonstrators": demonstrators, "trials_per_type": trials, "seed": seed,
                    "demonstrations": len(y), "unsegmented": failures, "train_accuracy": accuracy}

@@ -84,7 +84,7 @@ class EarlyStopJudge:
     def update(self, time_s: float, controller, state, sim) -> str:
         """'' while undecided, else the decision (kept from then on).
 
-        controller: the HybridController after this tick's update; state: the HandState it was
+        controller: the LawRunner (pbd_grasp.control.runner) after this tick's update; state: the HandState it was
         given; sim: the HandSimulator (the target's speed, the joints' limit).
         """
         if self.decision:

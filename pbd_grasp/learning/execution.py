@@ -1,5 +1,7 @@
 """Run one grasp episode in process: place the hand from a plan, (precision: retract), close, ramp and
-hold under the hybrid controller for the plan's duration, evaluate. Used by the offline sweeps and
+hold under a control law (default the hybrid controller; pbd_grasp.control) for the plan's duration,
+evaluate. A law that breaks (pbd_grasp.control.runner) ends the episode at once as failed, its
+message naming the law and the tick. Used by the offline sweeps and
 tests; the node graph runs the same steps split over hand_sim and hybrid_controller.
 
 Strategies (paper section 4): power: the hand moves along the approach to (just before) contact and
@@ -11,30 +13,44 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
-from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+from pbd_grasp.control import DEFAULT_LAW, LawRunner, Setpoints, Watchdog, registry
 from pbd_grasp.learning.early_stop import EarlyStop
 from pbd_grasp.planning.mapping import PlannedGrasp
-from pbd_grasp.vocabulary import CONTROLLER_PHASES, PLACED, PRECISION, SIMULATION_ERROR, TICK_S, GraspOutcome
+from pbd_grasp.vocabulary import (
+    CONTROLLER_PHASES,
+    FAILED,
+    PLACED,
+    PRECISION,
+    SIMULATION_ERROR,
+    TICK_S,
+    GraspOutcome,
+)
 
 WATCH_EVERY_TICKS = 10  # run_episode's watch is called every this many ticks (10 ms)
 
 
-def controller_setup(plan: PlannedGrasp, base: ControllerParams,
-                     default_force_n: float = 5.0) -> tuple[ControllerParams, Setpoints]:
-    """Parameters (the scheme's gains unless all 0) and set-points (the scheme's force set-point
-    unless 0, then `default_force_n` [N]) of a plan's episode.
+def controller_setup(plan: PlannedGrasp, default_force_n: float = 5.0) -> Setpoints:
+    """The set-points of a plan's episode: its preshape, its gains (all 0: the law's own) and its
+    force set-point unless 0, then `default_force_n` [N].
 
-    Raises ValueError naming a bad gain or set-point.
+    Raises ValueError naming a bad set-point.
     """
     scheme = plan.scheme
-    params = base.with_gains(scheme.gains) if any(scheme.gains) else base
     force = scheme.force_setpoint_n if scheme.force_setpoint_n > 0 else default_force_n
-    return params, Setpoints(spread_rad=scheme.preshape_rad[0], force_n=float(force))
+    return Setpoints(spread_rad=scheme.preshape_rad[0], force_n=float(force),
+                     preshape_rad=tuple(scheme.preshape_rad), gains=tuple(scheme.gains))
+
+
+def make_controller(law: str = DEFAULT_LAW, values: Mapping[str, Any] | None = None,
+                    watchdog: Watchdog | None = None) -> LawRunner:
+    """Control law `law` (pbd_grasp.control.registry) with `values` over its defaults, in a runner."""
+    return LawRunner(registry.make(law, values), law, watchdog)
 
 
 @dataclass
@@ -64,7 +80,7 @@ class EpisodeLog:
         return cls(np.zeros(n), np.zeros((n, 4)), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
                    np.zeros((n, 4)), np.zeros(n, dtype=np.int8))
 
-    def record(self, k: int, time_s: float, q_rad, tactile_n, controller: HybridController,
+    def record(self, k: int, time_s: float, q_rad, tactile_n, controller: LawRunner,
                torque_nm) -> None:
         """Fill row k (no allocation)."""
         self.time_s[k] = time_s
@@ -110,17 +126,17 @@ def approach_object(sim, plan: PlannedGrasp, fixed_hand: bool = False) -> str:
     return placed
 
 
-def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = None,
-                params: ControllerParams | None = None, record: bool = False,
+def run_episode(sim, plan: PlannedGrasp, controller: LawRunner | None = None,
+                params: Mapping[str, Any] | None = None, record: bool = False,
                 early_stop: EarlyStop | None = None,
                 fixed_hand: bool = False,
-                watch: Callable[[float, HybridController, object, object], None] | None = None,
-                ) -> tuple[GraspOutcome, EpisodeLog | None]:
+                watch: Callable[[float, LawRunner, object, object], None] | None = None,
+                law: str = DEFAULT_LAW) -> tuple[GraspOutcome, EpisodeLog | None]:
     """Execute `plan` on `sim` (a pbd_grasp.sim.HandSimulator, already reset to its scene).
 
     Args:
-        controller: reused across episodes if given (reset here); else one is built from params
-            (default: ControllerParams()).
+        controller: reused across episodes if given (reset here); else control law `law` is built
+            with `params` (its parameter values by name) over its defaults (`make_controller`).
         record: keep an EpisodeLog of every tick.
         early_stop: end the episode as soon as these rules decide it (pbd_grasp.learning.early_stop); None =
             the plan's whole duration (the paper's protocol).
@@ -131,18 +147,16 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
             change the simulation (studies of stopping rules: `pbd-grasp bench stopping`).
     Returns:
         The outcome (discarded_* when the approach is refused, simulation_error when MuJoCo
-        diverges, else the simulator's evaluation at the end or at the early decision) and the log
-        (None unless record).
+        diverges, failed naming the law and the tick when the law breaks, else the simulator's
+        evaluation at the end or at the early decision) and the log (None unless record).
     """
     wall_start = time.perf_counter()
-    controller = controller or HybridController(params or ControllerParams())
-    base = params or controller.params
-    ctrl_params, setpoints = controller_setup(plan, base)
+    controller = controller or make_controller(law, params)
+    setpoints = controller_setup(plan)
     placed = approach_object(sim, plan, fixed_hand)
     if placed != PLACED:
         return GraspOutcome(placed, wall_time_s=time.perf_counter() - wall_start,
                             message=f"approach refused: {placed}"), None
-    controller.configure(ctrl_params)
     controller.reset(setpoints)
     n_ticks = int(round(plan.scheme.duration_s / TICK_S))
     log = EpisodeLog.empty(n_ticks) if record else None
@@ -154,6 +168,12 @@ def run_episode(sim, plan: PlannedGrasp, controller: HybridController | None = N
         torque = controller.update(state.q_rad, state.tactile_n, state.time_s)
         if log is not None:
             log.record(k, state.time_s, state.q_rad, state.tactile_n, controller, torque)
+        if controller.law_failure:  # stopped safely: zero torques, no further steps
+            if log is not None:
+                log.truncate(k + 1)
+            return GraspOutcome(FAILED, sim_time_s=state.time_s - t_start,
+                                wall_time_s=time.perf_counter() - wall_start,
+                                final_q_rad=np.array(state.q_rad), message=controller.law_failure), log
         if watch is not None and k % WATCH_EVERY_TICKS == 0:
             watch(state.time_s - t_start, controller, state, sim)
         if every and k % every == 0 and judge.update(state.time_s, controller, state, sim):

@@ -2,14 +2,15 @@
 grasp-experience database (paper section 4).
 
 A `GraspJob` is one approach of one (object, variant, Barrett grasp, mode), optionally under a pose
-error; `run_job` executes it in the calling process (MuJoCo simulator, plus the hybrid controller in
-dynamic mode) and returns its database rows: one for power grasps and dynamic runs, one per retraction
-for kinematic precision grasps. `run_sweep` skips jobs already in the database (resume), submits the
-rest to an executor (default: worker processes, spawn start method; a Dask cluster with `scheduler=`,
-pbd_grasp.learning.cluster; any object with a `concurrent.futures.Executor`-compatible `submit` works) and
-commits each job's rows in one transaction as it finishes (workers only return rows), so an
-interrupted sweep keeps every finished job and a re-run completes it. Results depend only on the jobs
-(each job fixes its own seed), not on the executor, the worker count or the order of completion.
+error; `run_job` executes it in the calling process (MuJoCo simulator, plus in dynamic mode the job's
+control law, by default the hybrid controller) and returns its database rows: one for power grasps and
+dynamic runs, one per retraction for kinematic precision grasps. `run_sweep` skips jobs already in the
+database (resume), submits the rest to an executor (default: worker processes, spawn start method; a
+Dask cluster with `scheduler=`, pbd_grasp.learning.cluster; any object with a
+`concurrent.futures.Executor`-compatible `submit` works) and commits each job's rows in one transaction
+as it finishes (workers only return rows), so an interrupted sweep keeps every finished job and a re-run
+completes it. Results depend only on the jobs (each job fixes its own seed), not on the executor, the
+worker count or the order of completion.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from typing import Callable, Iterable, Sequence
 
 from tqdm import tqdm
 
+from pbd_grasp.control import DEFAULT_LAW, registry
 from pbd_grasp.learning.early_stop import NAMED_RULES
 from pbd_grasp.planning import experience
 from pbd_grasp.planning.mapping import GraspMapping, GraspScheme, PlannedGrasp
@@ -77,9 +79,14 @@ class GraspJob:
     its key holds and its rows store (sim_params); fixed_hand: the hand is placed for the believed
     pose and does not re-approach the object where it stands (HandSimulator.place_hand; paper Fig.
     10); early_stop: the name of the early-stop rule (pbd_grasp.learning.early_stop.NAMED_RULES) that may
-    end a dynamic episode, '' = the whole episode. settings and fixed_hand enter the key only when
-    not empty / set, and early_stop '' / 'default' as False / True, so jobs of the reference model
-    keep the keys of databases made before these existed.
+    end a dynamic episode, '' = the whole episode; law: the control law of a dynamic episode
+    (pbd_grasp.control.registry; '' = the default, hybrid, with the values of
+    config/hybrid_controller.yaml); law_params: its parameter values, sorted (name, value) pairs
+    (lists as tuples); law_identity (derived): '' for the default law at its defaults, else its name
+    and the hash of its values (registry.identity), what its key holds and its rows store (law).
+    settings, fixed_hand and law_identity enter the key only when not empty / set, and early_stop ''
+    / 'default' as False / True, so jobs of the reference model keep the keys of databases made
+    before these existed.
     """
 
     object_name: str
@@ -96,7 +103,10 @@ class GraspJob:
     early_stop: str = ""
     sim: tuple = ()
     fixed_hand: bool = False
+    law: str = ""
+    law_params: tuple = ()
     settings: tuple = field(init=False, compare=False)
+    law_identity: str = field(init=False, compare=False)
     key: str = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -111,9 +121,14 @@ class GraspJob:
         object.__setattr__(self, "retractions_m", retractions)
         object.__setattr__(self, "sim", sim_settings.checked(self.sim))
         object.__setattr__(self, "settings", sim_settings.overrides(self.sim, self.mode))
+        if self.law and self.mode != DYNAMIC:
+            raise ValueError(f"a control law runs dynamic episodes only, the job is {self.mode}")
+        law_identity = registry.identity(self.law, dict(self.law_params)) if self.law else ""
+        object.__setattr__(self, "law_identity", law_identity)
         identity = [(f.name, self._identity_value(f.name)) for f in fields(self)
-                    if f.name not in ("key", "settings")
-                    and not (f.name == "sim" and not self.settings or f.name == "fixed_hand" and not self.fixed_hand)]
+                    if f.name not in ("key", "settings", "law", "law_params")
+                    and not (f.name == "sim" and not self.settings or f.name == "fixed_hand" and not self.fixed_hand
+                             or f.name == "law_identity" and not law_identity)]
         digest = hashlib.sha256(repr(identity).encode()).hexdigest()[:24]
         object.__setattr__(self, "key", digest)
 
@@ -143,14 +158,17 @@ def _simulator(object_name: str, variant: str, settings: tuple = ()):
                          params=sim_settings.params_of(settings))
 
 
-@lru_cache(maxsize=1)
-def process_controller():
-    """The process's hybrid controller, configured from config/hybrid_controller.yaml (reset per
-    episode by pbd_grasp.learning.execution)."""
-    from pbd_grasp.control import ControllerParams, HybridController
-    from pbd_grasp.parameters import load_node_params
+@lru_cache(maxsize=2)
+def process_controller(law: str = "", law_params: tuple = ()):
+    """The process's runner of control law `law` with `law_params` (GraspJob's; '' and (): the default
+    law with the values of config/hybrid_controller.yaml), reset per episode by
+    pbd_grasp.learning.execution."""
+    from pbd_grasp.learning.execution import make_controller
+    from pbd_grasp.parameters.hybrid_controller import configured_law
 
-    return HybridController(ControllerParams.from_dict(load_node_params("hybrid_controller")))
+    if not law:
+        return make_controller(DEFAULT_LAW, configured_law(DEFAULT_LAW))
+    return make_controller(law, dict(law_params))
 
 
 def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcome:
@@ -160,7 +178,8 @@ def _dynamic(sim, job: GraspJob, retraction_m: float, watch=None) -> GraspOutcom
 
     plan = PlannedGrasp(job.scheme, job.object_name, job.approach, job.believed_pose())
     rules = NAMED_RULES[job.early_stop] if job.early_stop else None
-    return run_episode(sim, plan.with_retraction(retraction_m), controller=process_controller(), early_stop=rules,
+    controller = process_controller(job.law, job.law_params)
+    return run_episode(sim, plan.with_retraction(retraction_m), controller=controller, early_stop=rules,
                        fixed_hand=job.fixed_hand, watch=watch)[0]
 
 
@@ -224,7 +243,7 @@ def run_job(job: GraspJob) -> list[dict]:
                "theta_rad": a.theta, "phi_rad": a.phi, "psi_rad": a.psi, "standoff_m": a.standoff,
                "retraction_m": retraction_m, "object_x_m": p.x, "object_y_m": p.y,
                "object_phi_rad": p.phi, "error_x_m": e.x, "error_y_m": e.y, "error_phi_rad": e.phi,
-               "seed": job.seed, "sim_params": experience.sim_params_text(job.settings)}
+               "seed": job.seed, "sim_params": experience.sim_params_text(job.settings), "law": job.law_identity}
         row.update(experience.outcome_row(outcome, s.strategy))
         rows.append(row)
     return rows
@@ -373,20 +392,37 @@ def learn_retractions(scheme: GraspScheme, mode: str, dynamic_steps: int) -> tup
     return tuple(steps) if mode == KINEMATIC else (float(steps[dynamic_steps - 1]),)
 
 
+def law_of(law: str = DEFAULT_LAW, values: dict | None = None) -> tuple[str, tuple]:
+    """GraspJob's (law, law_params) for control law `law` with `values` (default: its values in
+    config/hybrid_controller.yaml): ('', ()) for the default law with the configured values, so
+    that its jobs keep the keys of before laws had names."""
+    from pbd_grasp.parameters.hybrid_controller import configured_law
+
+    registry.law_class(law)  # LawNotFound naming the installed ones
+    configured = configured_law(law)
+    values = configured if values is None else registry.checked(law, values)
+    if law == DEFAULT_LAW and values == configured:
+        return "", ()
+    return law, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in values.items()))
+
+
 def learn_jobs(object_name: str, grasp: str, mode: str, variant: str,
                approaches: Iterable[Approach], settings: dict,
                mapping_path: str | Path | None = None, early_stop: str = "",
-               sim: tuple = ()) -> list[GraspJob]:
+               sim: tuple = (), law: str = DEFAULT_LAW) -> list[GraspJob]:
     """The learning jobs of one (object, variant, Barrett grasp, mode): one job per approach.
 
     settings: config/experience.yaml (object_pose, seed, dynamic_retraction_steps); mapping_path:
     another grasp-mapping file than config/grasp_mapping.yaml (its barrett_schemes are used);
     sim: simulator overrides (GraspJob.sim); early_stop: a rule of early_stop.NAMED_RULES ('': the
-    whole episode), dynamic mode only."""
+    whole episode), dynamic mode only; law: the control law (its values of
+    config/hybrid_controller.yaml; `law_of`), dynamic mode only."""
     scheme = barrett_scheme(grasp, mapping_path)
     retractions = learn_retractions(scheme, mode, int(settings["dynamic_retraction_steps"]))
     pose = TablePose(*(float(v) for v in settings["object_pose"]))
+    law_name, law_params = law_of(law) if mode == DYNAMIC else ("", ())
     return [GraspJob(object_name, variant, mode, a, scheme, retractions, pose,
                      seed=job_seed(settings["seed"], object_name, variant, grasp, mode, a),
-                     early_stop=early_stop if mode == DYNAMIC else "", sim=sim)
+                     early_stop=early_stop if mode == DYNAMIC else "", sim=sim, law=law_name,
+                     law_params=law_params)
             for a in approaches]

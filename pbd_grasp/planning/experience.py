@@ -66,6 +66,7 @@ CREATE TABLE IF NOT EXISTS attempts (
     sim_time_s REAL NOT NULL, wall_time_s REAL NOT NULL,
     seed INTEGER NOT NULL,
     sim_params TEXT NOT NULL DEFAULT '',  -- JSON of the simulator settings that differ from the defaults
+    law TEXT NOT NULL DEFAULT '',     -- control law of a dynamic row: '' = hybrid at its defaults, else name:hash
     code_version TEXT NOT NULL,
     message TEXT NOT NULL DEFAULT '',
     created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
@@ -80,7 +81,9 @@ COLUMNS = ("job_key", "attempt", "purpose", "source_id", "object", "variant", "g
            "mode", "theta_rad", "phi_rad", "psi_rad", "standoff_m", "retraction_m", "object_x_m",
            "object_y_m", "object_phi_rad", "error_x_m", "error_y_m", "error_phi_rad", "outcome",
            "epsilon_l1", "volume_l1", "quality", "grasp_force_n", "final_q_rad", "contacts",
-           "n_contacts", "sim_time_s", "wall_time_s", "seed", "sim_params", "code_version", "message")
+           "n_contacts", "sim_time_s", "wall_time_s", "seed", "sim_params", "law", "code_version", "message")
+# Columns a row may leave out (rows made before they existed): their values then.
+OPTIONAL = {"law": ""}
 _INSERT = (f"INSERT OR REPLACE INTO attempts ({', '.join(COLUMNS)}) "
            f"VALUES ({', '.join('?' * len(COLUMNS))})")
 
@@ -107,9 +110,11 @@ def connect(db_path: str | os.PathLike) -> sqlite3.Connection:
     conn.execute("PRAGMA journal_mode=WAL")
     conn.execute("PRAGMA synchronous=NORMAL")
     conn.executescript(SCHEMA)
-    if "sim_params" not in {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}:
-        with conn:  # a database made before the column existed: its rows ran on the defaults
-            conn.execute("ALTER TABLE attempts ADD COLUMN sim_params TEXT NOT NULL DEFAULT ''")
+    columns = {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}
+    for column in ("sim_params", "law"):
+        if column not in columns:
+            with conn:  # a database made before the column existed: its rows ran on the defaults
+                conn.execute(f"ALTER TABLE attempts ADD COLUMN {column} TEXT NOT NULL DEFAULT ''")
     return conn
 
 
@@ -150,13 +155,13 @@ def insert_rows(conn: sqlite3.Connection, rows: Iterable[dict]) -> list[int]:
     """Insert the rows of one job in one transaction (all or nothing). Returns their ids."""
     rows = list(rows)
     for row in rows:
-        missing = [c for c in COLUMNS if c not in row]
+        missing = [c for c in COLUMNS if c not in row and c not in OPTIONAL]
         if missing:
             raise ValueError(f"experience row lacks columns {missing}")
     ids = []
     with conn:
         for row in rows:
-            ids.append(conn.execute(_INSERT, [row[c] for c in COLUMNS]).lastrowid)
+            ids.append(conn.execute(_INSERT, [row.get(c, OPTIONAL.get(c)) for c in COLUMNS]).lastrowid)
     return ids
 
 
@@ -206,7 +211,7 @@ def outcome_counts(conn: sqlite3.Connection, job_keys: Iterable[str] | None = No
 
 def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
                   variant: str | None = None, mode: str | None = None,
-                  robust: bool = False, sim_params: str | None = None) -> dict | None:
+                  robust: bool = False, sim_params: str | None = None, law: str | None = "") -> dict | None:
     """The approach of the best learned force-closure grasp of `object_name` with `barrett_grasp`.
 
     Ranking by quality (epsilon_l1 for power, volume_l1 for precision grasps); with robust=True by
@@ -214,13 +219,14 @@ def best_approach(db_path: str | os.PathLike, object_name: str, barrett_grasp: s
     force-closure rate of that row's trials in its own mode and simulator settings), falling back to
     quality when no row has trials yet. `variant` and `mode` restrict the learned rows (None = any);
     `sim_params` selects the simulator settings they were learned with (their sim_params column; None =
-    the simulator's defaults in each row's mode, `default_sim_params`). Returns
+    the simulator's defaults in each row's mode, `default_sim_params`); `law` the control law they were
+    learned with (their law column: '' = the default law at its defaults; None = any, laws mixed). Returns
     None when no such grasp was learned (or the file does not exist), else a dict with theta, phi,
     psi [rad], standoff, retraction [m], quality, quality_measure, robustness (None without trials),
     trials (their count), score, ranking ('quality' or 'quality_x_robustness'), variant, mode,
-    outcome, sim_params and source_id (the row id).
+    outcome, sim_params, law and source_id (the row id).
     """
-    found = ranked_approaches(db_path, object_name, barrett_grasp, variant, mode, 1, robust, sim_params)
+    found = ranked_approaches(db_path, object_name, barrett_grasp, variant, mode, 1, robust, sim_params, law)
     return found[0] if found else None
 
 
@@ -233,7 +239,7 @@ def default_sim_params(mode: str) -> str:
 
 def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_grasp: str,
                       variant: str | None = None, mode: str | None = None, count: int = 1,
-                      robust: bool = False, sim_params: str | None = None) -> list[dict]:
+                      robust: bool = False, sim_params: str | None = None, law: str | None = "") -> list[dict]:
     """The `count` best learned force-closure approaches, best first, ranked as `best_approach`
     ranks them (each a dict like its result), each approach once (its best row); with robust=True only
     rows with trials are ranked by quality x robustness, and the list is by quality when no row has
@@ -260,12 +266,12 @@ def ranked_approaches(db_path: str | os.PathLike, object_name: str, barrett_gras
         else:
             where += " AND a.sim_params = ?"
             params.append(sim_params)
-        for col, val in (("variant", variant), ("mode", mode)):
+        for col, val in (("variant", variant), ("mode", mode), ("law", law)):
             if val is not None:
                 where += f" AND a.{col} = ?"
                 params.append(val)
         trials = (f"FROM attempts t WHERE t.source_id = a.id AND t.purpose = '{POSITION_ERROR}' "
-                  "AND t.mode = a.mode AND t.sim_params = a.sim_params")
+                  "AND t.mode = a.mode AND t.sim_params = a.sim_params AND t.law = a.law")
         robustness = f"(SELECT AVG(t.outcome = '{FORCE_CLOSURE}') {trials})"
         sql = (f"SELECT a.*, {robustness} AS robustness, (SELECT COUNT(*) {trials}) AS trials "
                f"FROM attempts a WHERE {where}")
@@ -305,7 +311,8 @@ def _approach_of(row: sqlite3.Row, ranking: str) -> dict:
             "robustness": rob, "trials": row["trials"],
             "score": row["quality"] * (rob if ranking != "quality" else 1.0),
             "ranking": ranking, "variant": row["variant"], "mode": row["mode"],
-            "outcome": row["outcome"], "sim_params": row["sim_params"], "source_id": row["id"]}
+            "outcome": row["outcome"], "sim_params": row["sim_params"], "law": row["law"],
+            "source_id": row["id"]}
 
 
 @lru_cache(maxsize=1)

@@ -1,10 +1,13 @@
-"""The hybrid force/position control law (paper eqs. 1, 2, Fig. 7) against hand-computed numbers."""
+"""The hybrid force/position control law (paper eqs. 1, 2, Fig. 7) against hand-computed numbers, and
+the runner's input checks and watchdog around it."""
 import math
 
 import numpy as np
 import pytest
 
-from pbd_grasp.control import PAPER_T, ControllerParams, HybridController, Setpoints
+from pbd_grasp.control import LawRunner, Setpoints, Watchdog
+from pbd_grasp.control.hybrid import HybridController
+from pbd_grasp.control.params import PAPER_T, ControllerParams
 
 Q = np.array([0.1, 0.4, 0.6, 0.5])  # spread, f1, f2, f3 [rad]
 NO_TOUCH = np.zeros(3)
@@ -90,7 +93,8 @@ def test_torques_saturate_at_the_actuator_limits():
     ],
 )
 def test_bad_input_is_rejected_and_the_last_safe_command_kept(q, pads):
-    c = controller()
+    c = LawRunner(controller(), "hybrid")
+    c.reset(Setpoints(spread_rad=0.3, force_n=5.0))
     good = c.update(Q, NO_TOUCH, 0.0).copy()
     out = c.update(np.array(q), np.array(pads), 0.001)
     np.testing.assert_array_equal(out, good)
@@ -107,7 +111,8 @@ def test_update_returns_its_preallocated_buffer():
 
 @pytest.mark.parametrize("action, expected", [("hold", None), ("open", [0.0, -0.2, -0.2, -0.2])])
 def test_watchdog_fires_within_its_time(action, expected):
-    c = controller(watchdog_s=0.1, watchdog_action=action, open_torque_nm=0.2)
+    c = LawRunner(controller(), "hybrid", Watchdog(watchdog_s=0.1, watchdog_action=action, open_torque_nm=0.2))
+    c.reset(Setpoints(spread_rad=0.3, force_n=5.0))
     assert c.check_watchdog(10.0) is None  # no state yet: nothing to guard
     for k in range(50):
         last = c.update(Q, NO_TOUCH, 0.001 * k).copy()
@@ -158,13 +163,26 @@ def test_fails_without_contact_and_after_losing_contact():
         (dict(transform=np.eye(3)), "transform"),
         (dict(torque_limit_nm=[1.0, 1.0, float("nan"), 1.0]), "torque_limit_nm"),
         (dict(filter_cutoff_hz=0.0), "filter_cutoff_hz"),
-        (dict(watchdog_s=-1.0), "watchdog_s"),
-        (dict(watchdog_action="explode"), "watchdog_action"),
     ],
 )
 def test_invalid_parameters_are_refused_naming_the_parameter(overrides, name):
     with pytest.raises(ValueError, match=name):
         ControllerParams(**overrides)
+
+
+@pytest.mark.parametrize("overrides, name", [(dict(watchdog_s=-1.0), "watchdog_s"),
+                                             (dict(watchdog_action="explode"), "watchdog_action")])
+def test_invalid_watchdog_settings_are_refused_naming_them(overrides, name):
+    with pytest.raises(ValueError, match=name):
+        Watchdog(**overrides)
+
+
+def test_the_plans_gains_apply_for_one_episode_only():
+    c = controller()
+    c.reset(Setpoints(spread_rad=0.3, force_n=5.0, gains=(4.0, 0.05, 0.5, 0.5)))
+    assert c.update(Q, NO_TOUCH, 0.0)[0] == pytest.approx(4.0 * 0.2)
+    c.reset(Setpoints(spread_rad=0.3, force_n=5.0))
+    assert c.update(Q, NO_TOUCH, 0.0)[0] == pytest.approx(2.0 * 0.2)  # the configured D again
 
 
 def test_params_from_flat_yaml_dict():

@@ -9,10 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pbd_grasp.control import ControllerParams
 from pbd_grasp.learning.early_stop import DECIDED_AT_REST, DECIDED_HOPELESS, DECIDED_SETTLED, NAMED_RULES, EarlyStop
 from pbd_grasp.learning.execution import run_episode
 from pbd_grasp.parameters import load_node_params
+from pbd_grasp.parameters.hybrid_controller import configured_law
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim.simulator import HandSimulator
 from pbd_grasp.vocabulary import (
@@ -156,7 +156,7 @@ def test_the_decision_is_kept():
 
 @pytest.fixture(scope="module")
 def params():
-    return ControllerParams.from_dict(load_node_params("hybrid_controller"))
+    return configured_law("hybrid")
 
 
 def _episode(approach: Approach, params, early_stop):

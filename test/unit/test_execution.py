@@ -4,9 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from pbd_grasp.control import ControllerParams
 from pbd_grasp.learning.execution import EpisodeLog, run_episode
-from pbd_grasp.parameters import load_node_params
+from pbd_grasp.parameters.hybrid_controller import configured_law
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim.simulator import HandSimulator
 from pbd_grasp.viz.plots import plot_episode
@@ -18,7 +17,7 @@ ABOVE = Approach(0.0, 0.0, 0.0)
 
 @pytest.fixture(scope="module")
 def params():
-    return ControllerParams.from_dict(load_node_params("hybrid_controller"))
+    return configured_law("hybrid")
 
 
 def simulator(name="rice_box"):

@@ -180,3 +180,26 @@ def test_an_approach_learned_twice_is_ranked_once(db):
     conn.close()
     ranked = X.ranked_approaches(path, "rice_box", "wrap", "primitive", count=3)
     assert [b["source_id"] for b in ranked] == ids[:2] and again not in [b["source_id"] for b in ranked]
+
+
+def test_retrieval_never_mixes_control_laws_unless_asked(tmp_path):
+    path = tmp_path / "laws.sqlite"
+    conn = X.connect(path)
+    hybrid, position = X.insert_rows(conn, [row("h", 0.1, FORCE_CLOSURE, eps=0.2)]
+                                     + [dict(row("p", 0.2, FORCE_CLOSURE, eps=0.5),
+                                             law="position:0123456789ab")])
+    conn.close()
+    assert X.best_approach(path, "rice_box", "wrap")["source_id"] == hybrid  # the default law's rows only
+    best = X.best_approach(path, "rice_box", "wrap", law="position:0123456789ab")
+    assert best["source_id"] == position and best["law"] == "position:0123456789ab"
+    assert X.best_approach(path, "rice_box", "wrap", law=None)["source_id"] == position  # asked: mixed
+
+
+def test_a_database_made_before_the_law_column_gets_it_with_the_default_law(tmp_path):
+    path = tmp_path / "old.sqlite"
+    with sqlite3.connect(path) as conn:  # the schema of before (no law column), one learned row
+        conn.executescript(X.SCHEMA.replace("    law TEXT NOT NULL DEFAULT '',", "").split("CREATE INDEX")[0])
+        old = {k: v for k, v in row("a", 0.1, FORCE_CLOSURE, eps=0.3).items()}
+        conn.execute(f"INSERT INTO attempts ({', '.join(old)}) VALUES ({', '.join('?' * len(old))})",
+                     list(old.values()))
+    assert X.best_approach(path, "rice_box", "wrap")["law"] == ""

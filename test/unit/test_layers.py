@@ -185,3 +185,38 @@ print(json.dumps(seen))
     assert len(loaded) > 20  # every verb, benchmark and experiment was asked for its help
     heavy = {argv: mods for argv, mods in loaded.items() if mods}
     assert not heavy, f"--help loads {heavy}"
+
+
+# The laws of the tree live in their own modules; everything else reaches a law by name
+# (pbd_grasp.control.registry) and steps it through pbd_grasp.control.runner.LawRunner.
+LAW_MODULES = {"pbd_grasp.control.hybrid": ("HybridController",), "pbd_grasp.control.params": ("ControllerParams",),
+               "pbd_grasp.control.position": ("PositionLaw",)}
+
+
+def named_laws(sources: dict[str, str]) -> list[str]:
+    """'module: name' for every module of `sources` (name -> text) outside LAW_MODULES that imports a
+    law's module or names a law's class."""
+    classes = {c for names in LAW_MODULES.values() for c in names}
+    found = []
+    for module, text in sources.items():
+        if module in LAW_MODULES:
+            continue
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ImportFrom) and node.module in LAW_MODULES:
+                found.append(f"{module}: imports {node.module}")
+            elif isinstance(node, ast.Name) and node.id in classes or \
+                    isinstance(node, ast.Attribute) and node.attr in classes or \
+                    isinstance(node, ast.alias) and (node.name in classes or node.name in LAW_MODULES):
+                found.append(f"{module}: {getattr(node, 'id', None) or getattr(node, 'attr', None) or node.name}")
+    return sorted(set(found))
+
+
+def test_nothing_outside_a_laws_module_names_the_law():
+    sources = {module_name(p): p.read_text() for p in PACKAGE.rglob("*.py")}
+    assert set(LAW_MODULES) <= set(sources)
+    assert named_laws(sources) == [], "modules that name a control law instead of asking the registry for it"
+    # the check finds what it must find
+    assert named_laws({"pbd_grasp.nodes.x": "from pbd_grasp.control.hybrid import HybridController",
+                       "pbd_grasp.learning.y": "import pbd_grasp.control.params as p\np.ControllerParams()"}) == [
+        "pbd_grasp.learning.y: ControllerParams", "pbd_grasp.learning.y: pbd_grasp.control.params",
+        "pbd_grasp.nodes.x: HybridController", "pbd_grasp.nodes.x: imports pbd_grasp.control.hybrid"]

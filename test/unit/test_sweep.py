@@ -174,3 +174,31 @@ def test_named_early_stop_rules_are_checked_and_databases_of_the_bool_option_kee
     assert kinematic.early_stop == "" and kinematic.key == "9c1d73bc29941e3badb0afc7"  # dynamic only
     with pytest.raises(ValueError, match="early-stop rule"):
         keys("fastest")
+
+
+def test_the_law_enters_the_key_and_the_rows_and_retrieval_keeps_laws_apart(tmp_path):
+    """Keys computed at 7fdf51b, before laws had names: the default law's jobs keep them (a database
+    learned then resumes); another law, or other gains, gets other keys, so a position-law sweep into a
+    hybrid-law database runs its jobs instead of returning the hybrid law's rows."""
+    settings = load_node_params("experience")
+    grid = approaches.configured_grid(settings, (3, 4, 2))[:2]
+    jobs = lambda law: sweep.learn_jobs("rice_box", "wrap", "dynamic", "detailed", grid, settings, law=law)  # noqa: E731
+    hybrid, position = jobs("hybrid"), jobs("position")
+    assert [j.key for j in hybrid] == ["98ad8cb5d49907614e816cc3", "d579d3cc8b6e0ecb17c81413"]
+    assert all(j.law == "" and j.law_identity == "" for j in hybrid)
+    assert {j.law_identity for j in position} == {sweep.registry.identity("position", {})}
+    assert not {j.key for j in position} & {j.key for j in hybrid}
+    stiff = replace(hybrid[0], law="hybrid", law_params=sweep.law_of("hybrid", {"ramp_s": 0.5})[1])
+    assert stiff.law_identity.startswith("hybrid:") and stiff.key not in {j.key for j in hybrid}
+    with pytest.raises(ValueError, match="dynamic episodes only"):
+        replace(hybrid[0], mode="kinematic", law="position")
+    with pytest.raises(ValueError, match="no control law 'pd_plus' is installed"):
+        jobs("pd_plus")
+
+    db = tmp_path / "two_laws.sqlite"
+    first = sweep.run_sweep(hybrid, db, workers=0, progress=False)
+    second = sweep.run_sweep(position, db, workers=0, progress=False)
+    assert (first.ran, second.ran, second.skipped) == (2, 2, 0)
+    with sqlite3.connect(db) as conn:
+        laws = sorted(conn.execute("SELECT law, COUNT(*) FROM attempts GROUP BY law"))
+    assert laws == [("", 2), (position[0].law_identity, 2)]
