@@ -1,8 +1,10 @@
 # Grasp recognition (node `grasp_classifier`, pbd_grasp.grasp_recognition): segmentation and the model.
 grasp_classifier:
   ros__parameters:
-    # Trained model (.npz). Empty = the package's models/grasp_classifier/model.npz, written by
-    # `pbd-grasp train-grasps`.
+    # The classifier model by name (entry points of group pbd_grasp.grasp_classifiers): logistic, knn, ...
+    classifier: logistic
+    # Trained model (.npz). Empty = the classifier's file in the package's models/grasp_classifier/
+    # (logistic: model.npz, knn: knn.npz), written by `pbd-grasp train-grasps --classifier NAME`.
     model_path: ""
     # Wrist poses older than this (stream time) are not paired with a glove sample [s].
     max_wrist_age_s: 0.5

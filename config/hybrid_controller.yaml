@@ -2,6 +2,9 @@
 # q = (spread, f1, f2, f3 proximal) [rad]; x = T q; e per eq. (2); f = D e; torques F = T^T f.
 hybrid_controller:
   ros__parameters:
+    # The control law by name (entry points of group pbd_grasp.control_laws; `pbd-grasp laws`). The
+    # parameters below are the hybrid law's; another law's go in a section of its name (position: {kp_finger: 1.0}).
+    law: hybrid
     # T of eq. (1), row-major: x = (spread, total closure, centering, stability).
     transform: [1.0, 0.0, 0.0, 0.0,
                 0.0, 0.5, 0.5, 1.0,

@@ -1,4 +1,5 @@
 """Parameters of node `grasp_classifier` (pbd_grasp.nodes.grasp_classifier; config/grasp_classifier.yaml)."""
+from pbd_grasp.grasp_recognition.models import DEFAULT_CLASSIFIER, GROUP
 from pbd_grasp.grasp_recognition.segmentation import SegmenterConfig
 from pbd_grasp.parameters import Parameter, Schema, section
 
@@ -8,7 +9,10 @@ def _check(values: dict) -> None:
 
 
 SCHEMA = Schema("grasp_classifier", [
-    Parameter("model_path", "", "trained model (.npz); '' = the package's models/grasp_classifier/model.npz"),
+    Parameter("classifier", DEFAULT_CLASSIFIER, f"the classifier model (an installed entry point of group {GROUP}: "
+              "logistic, knn, ...)"),
+    Parameter("model_path", "", "trained model (.npz); '' = the classifier's file in the package's "
+              "models/grasp_classifier/ (logistic: model.npz)"),
     Parameter("max_wrist_age_s", 0.5, "wrist poses older than this (stream time) are not paired with a glove "
               "sample", "s", 0.0, 10.0, open_low=True, dynamic=True),
     Parameter("max_stamp_jump_s", 10.0, "a sample stamped this much after (or any time before) the previous "

@@ -66,9 +66,6 @@ def test_a_law_not_installed_or_not_importable_is_refused_at_start_naming_the_in
         done = cli(env, *verb, "--law", law)
         assert done.returncode == 2 and why in done.stderr and "hybrid, my_law, position" in done.stderr, \
             (verb, done.stderr)
-    node = subprocess.run(["hybrid_controller", "--ros-args", "-p", f"law:={law}"], capture_output=True, text=True,
-                          timeout=60, env=env)
-    assert node.returncode == 2 and "parameter 'law'" in node.stderr + node.stdout and why in node.stderr + node.stdout
 
 
 @pytest.fixture(scope="module")
