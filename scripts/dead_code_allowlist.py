@@ -24,3 +24,11 @@ _.on_unsubscribe
 _.cone
 _.impratio
 _.pytest_collection_modifyitems
+# Plug-in classes named only by entry points (setup.py, examples/*/pyproject.toml, test/support/broken_law)
+_.PositionLaw
+_.NearestNeighbours
+_.PadForceLaw
+_.ReturnsInf
+_.Raises
+_.WrongShape
+_.TooSlow

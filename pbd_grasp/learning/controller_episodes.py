@@ -1,25 +1,30 @@
-"""hybrid_controller's logic without rclpy: a plan becomes the law's parameters and set-points, each
-complete state pair (pbd_grasp.lane.lockstep.StatePairing) one step of the law and one command for its
-tick (CDR bytes of pbd_grasp.infra.cdr), the watchdog's safe command, the episode log, the status.
+"""hybrid_controller's logic without rclpy: the node's control law by name (pbd_grasp.control, run by
+its LawRunner), a plan becomes the law's set-points, each complete state pair
+(pbd_grasp.lane.lockstep.StatePairing) one step of the law and one command for its tick (CDR bytes of
+pbd_grasp.infra.cdr), the watchdog's safe command, the episode log, the status. New parameter values
+of the law take effect at the next plan; a law that breaks answers zero torques for the rest of its
+episode, and its failure ('law NAME ... at tick K') is in the report.
 
 `ControllerEpisodes` reads hand_sim's state layouts directly (`joint_fields`, `tactile_fields`) and
 any other sender's messages by their fields (`joint_state`, `tactile`); each returns the pairing's
 action (lockstep.STEP: call `step`, publish its bytes, then `record`; lockstep.REANSWER: publish
-`cmd_bytes` again). Bad inputs are counted by the law (HybridController.reject) with the reason.
+`cmd_bytes` again). Bad inputs are counted by the runner (LawRunner.reject) with the reason.
 """
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from pbd_grasp.control import ControllerParams, HybridController
+from pbd_grasp.control import Watchdog
 from pbd_grasp.infra import cdr
 from pbd_grasp.lane import lockstep
 from pbd_grasp.lane.lockstep import StatePairing
-from pbd_grasp.learning.execution import EpisodeLog, controller_setup
+from pbd_grasp.learning.execution import EpisodeLog, controller_setup, make_controller
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import (
@@ -60,14 +65,17 @@ class ControllerReport:
     failure: str
     last_rejection: str
     saturated_ticks: int
+    law: str
 
 
 class ControllerEpisodes:
     """The law, the state pairing and the bookkeeping of hybrid_controller's episodes."""
 
-    def __init__(self, params: ControllerParams) -> None:
-        self.params = params  # the configured law; a plan's gains apply on top (controller_setup)
-        self.law = HybridController(params)
+    def __init__(self, law: str, values: Mapping[str, Any], watchdog: Watchdog) -> None:
+        """law: its name (pbd_grasp.control.registry; LawNotFound when not installed); values: its
+        parameters by name; watchdog: the safe command's settings."""
+        self.law = make_controller(law, values, watchdog)
+        self._pending: tuple | None = None
         self.pairing = StatePairing()
         self.plan_id = ""
         self.episode_active = False
@@ -96,8 +104,11 @@ class ControllerEpisodes:
         """Reset the law to a plan (duration_s the message's: 0 = no last tick) and keep a log of at
         most log_max_ticks ticks (None: no log); returns the line to log. ValueError: the plan's gains
         or set-point are bad (nothing changed)."""
-        params, setpoints = controller_setup(plan, self.params, default_force_n)
-        self.law.configure(params)
+        setpoints = controller_setup(plan, default_force_n)
+        if self._pending is not None:
+            values, self.law.watchdog = self._pending
+            self.law.configure(values)
+            self._pending = None
         self.law.reset(setpoints)
         self.plan_id = plan_id
         self._cmd_layout = self._commands.template(plan_id)
@@ -109,8 +120,13 @@ class ControllerEpisodes:
             self._log_rows = 0
         self._n_updates = 0
         self._reported_rejections = 0
-        return (f"episode '{plan_id}': {plan.scheme.barrett_grasp} on {plan.object_name}, "
-                f"force set-point {setpoints.force_n:.2f} N, gains {params.gains.tolist()}")
+        gains = f"the plan's gains {list(setpoints.gains)}" if any(setpoints.gains) else "its configured gains"
+        return (f"episode '{plan_id}': {plan.scheme.barrett_grasp} on {plan.object_name}, law '{self.law.name}' "
+                f"with {gains}, force set-point {setpoints.force_n:.2f} N")
+
+    def configure(self, values: Mapping[str, Any], watchdog: Watchdog) -> None:
+        """New values of the law's parameters and the watchdog's: they take effect at the next plan."""
+        self._pending = (dict(values), watchdog)
 
     def save_log(self, folder: str) -> tuple[bool, str] | None:
         """Write the episode log (if one was kept) to folder/<plan_id>.npz: (written, the line to log)."""
@@ -222,18 +238,20 @@ class ControllerEpisodes:
         law = self.law
         n = min(self._n_updates, TIMING_WINDOW)
         p50, p99 = (float(v) for v in np.percentile(self._update_s[:n], [50, 99])) if n else (0.0, 0.0)
-        return ControllerReport(max(self.pairing.done_ns, 0), self.plan_id, law.phase, law.error.tolist(),
+        error = (law.error + [0.0] * 4)[:4]  # /controller/status has 4 (a law may have another count)
+        return ControllerReport(max(self.pairing.done_ns, 0), self.plan_id, law.phase, error,
                                 law.command.tolist(), float(law.grasp_force_n), float(law.force_setpoint_n),
                                 law.settled, law.failed, law.ticks, law.rejected_inputs + self.pairing.rejected,
                                 law.watchdog_trips, p50, p99, law.failure,
-                                self.pairing.last_rejection or law.last_rejection, law.saturated_ticks)
+                                self.pairing.last_rejection or law.last_rejection, law.saturated_ticks, law.name)
 
     @staticmethod
     def diagnostics(r: ControllerReport) -> tuple[bool, str, list[tuple[str, object]]]:
         """(warn, message, key-value pairs) of hybrid_controller's /diagnostics."""
         warn = bool(r.failed or r.phase == WATCHDOG or r.rejected_inputs)
         return warn, r.phase + (f": {r.failure}" if r.failed else ""), [
-            ("plan_id", r.plan_id), ("grasp_force_n", round(r.grasp_force_n, 4)),
+            ("plan_id", r.plan_id), ("law", r.law), ("failure", r.failure),
+            ("grasp_force_n", round(r.grasp_force_n, 4)),
             ("force_setpoint_n", round(r.force_setpoint_n, 4)), ("ticks", r.ticks),
             ("rejected_inputs", r.rejected_inputs), ("last_rejection", r.last_rejection),
             ("watchdog_trips", r.watchdog_trips), ("saturated_ticks", r.saturated_ticks),

@@ -1,4 +1,5 @@
-"""Node `hybrid_controller`: the hybrid force/position law (pbd_grasp.control) at 1 kHz in lockstep.
+"""Node `hybrid_controller`: a grasp control law (parameter `law`, default the hybrid force/position law;
+pbd_grasp.control) at 1 kHz in lockstep.
 
 Subscribes /hand/joint_states + /hand/tactile (one pair per simulated 1 ms tick, paired by stamp with
 pbd_grasp.lane.lockstep.StatePairing), answers each pair with /hand/effort_command for that tick; resets to
@@ -18,11 +19,13 @@ from diagnostic_msgs.msg import DiagnosticArray
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand, TactileArray
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.control import ControllerParams
+from pbd_grasp.control import DEFAULT_LAW, LawNotFound, Watchdog
 from pbd_grasp.lane import lockstep
 from pbd_grasp.lane.lockstep import SLOW_PERIOD_S
 from pbd_grasp.learning.controller_episodes import ControllerEpisodes
-from pbd_grasp.parameters.hybrid_controller import SCHEMA
+from pbd_grasp.parameters import ParameterError
+from pbd_grasp.parameters.hybrid_controller import law_values, schema_for
+from pbd_grasp.ros import rcl
 from pbd_grasp.ros.cell_node import CellNode, enable_realtime, run_node
 from pbd_grasp.ros.lockstep_io import FastLane, ViewerMirror, decode
 from pbd_grasp.ros.messages import controller_status_msg, diagnostics_msg, plan_from_msg
@@ -32,12 +35,18 @@ from pbd_grasp.vocabulary import TICK_S
 
 
 class HybridControllerNode(CellNode):
-    """Thin wrapper: messages -> ControllerEpisodes (HybridController.update) -> HandCommand."""
+    """Thin wrapper: messages -> ControllerEpisodes (the law's update) -> HandCommand."""
 
     def __init__(self) -> None:
         super().__init__("hybrid_controller")
-        self.p = declare(self, SCHEMA, self._apply)
-        self.loop = ControllerEpisodes(ControllerParams.from_dict(self.p))
+        law = rcl.parameter_override(self, "law")
+        self.law = law if isinstance(law, str) else DEFAULT_LAW  # another type: refused by declare
+        try:
+            schema = schema_for(self.law)
+        except LawNotFound as exc:
+            raise ParameterError(f"parameter 'law': {exc}") from None
+        self.p = declare(self, schema, self._apply)
+        self.loop = ControllerEpisodes(self.law, law_values(self.p, self.law), Watchdog.from_dict(self.p))
         self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
         self.cmd_mirror = ViewerMirror(self, HandCommand, "/hand/effort_command")
         self.status_pub = self.create_publisher(ControllerStatus, "/controller/status", STATUS)
@@ -49,15 +58,15 @@ class HybridControllerNode(CellNode):
         self.plan_sub = self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
         self.create_subscription(GraspResult, "/grasp/result", self._on_result, EVENTS)
         self._status_timer = self.retimer(None, self.p["status_rate_hz"], self._publish_status)
-        self.create_timer(min(0.01, self.loop.params.watchdog_s / 4), self._check_watchdog)
-        self.get_logger().info("hybrid_controller ready (waiting for a plan on /hand/episode)")
+        self.create_timer(min(0.01, self.p["watchdog_s"] / 4), self._check_watchdog)
+        self.get_logger().info(f"hybrid_controller ready with law '{self.law}' (waiting for a plan on /hand/episode)")
 
     def _apply(self, name: str, value) -> None:
         """A dynamic parameter changed: the law's take effect at the next plan, the rate at once."""
         if name == "status_rate_hz":
             self._status_timer = self.retimer(self._status_timer, value, self._publish_status)
         else:
-            self.loop.params = ControllerParams.from_dict(self.p)
+            self.loop.configure(law_values(self.p, self.law), Watchdog.from_dict(self.p))
 
     # ------------------------------------------------------------------ episode
     def _on_plan(self, plan: GraspPlan) -> None:
@@ -132,9 +141,9 @@ class HybridControllerNode(CellNode):
         if safe is not None:
             tick = self.loop.pairing.tick + 1
             self._send(self.loop.command_bytes(safe, tick), tick)
-            params = self.loop.params
-            self.get_logger().warning(f"watchdog: no state for {params.watchdog_s} s, safe command "
-                                      f"'{params.watchdog_action}' {np.round(safe, 3).tolist()}")
+            w = self.loop.law.watchdog
+            self.get_logger().warning(f"watchdog: no state for {w.watchdog_s} s, safe command "
+                                      f"'{w.watchdog_action}' {np.round(safe, 3).tolist()}")
 
     def _publish_status(self) -> None:
         report = self.loop.report()

@@ -201,11 +201,12 @@ class LawController:
     pairing + pbd_grasp.control law); `drop_tick` ignores the first arrival of that tick's state."""
 
     def __init__(self, node, drop_tick=None):
-        from pbd_grasp.control import ControllerParams, HybridController, Setpoints
+        from pbd_grasp.control import Setpoints
         from pbd_grasp.lane.lockstep import StatePairing
-        from pbd_grasp.parameters import schema_of
+        from pbd_grasp.learning.execution import make_controller
+        from pbd_grasp.parameters.hybrid_controller import configured_law
 
-        self.law = HybridController(ControllerParams.from_dict(schema_of("hybrid_controller").load()))
+        self.law = make_controller("hybrid", configured_law("hybrid"))
         self.law.reset(Setpoints(spread_rad=0.0, force_n=5.0))
         self.pairing = StatePairing()
         self.drop_tick, self.dropped = drop_tick, False

@@ -4,7 +4,6 @@ as it was). The user's example law (examples/my_control_law) and the deliberatel
 (test/support/broken_law)."""
 from __future__ import annotations
 
-import importlib
 import os
 import subprocess
 import sys
@@ -25,17 +24,3 @@ def install(target: Path, *packages: Path) -> dict[str, str]:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(target), env.get("PYTHONPATH", "")) if p)
     return env
-
-
-def on_path(target: Path):
-    """Put `target` on this process's sys.path (entry points are looked up at each call)."""
-    sys.path.insert(0, str(target))
-    importlib.invalidate_caches()
-
-
-def off_path(target: Path) -> None:
-    """Take `target` off this process's sys.path again (and forget the modules loaded from it)."""
-    sys.path.remove(str(target))
-    for name in [n for n, m in sys.modules.items() if str(target) in str(getattr(m, "__file__", "") or "")]:
-        del sys.modules[name]
-    importlib.invalidate_caches()

@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from pbd_grasp.control import ControllerParams
+from pbd_grasp.control import Watchdog
 from pbd_grasp.infra import cdr
 from pbd_grasp.lane import lockstep
 from pbd_grasp.lane.lockstep import PacerSettings
 from pbd_grasp.learning.controller_episodes import ControllerEpisodes
 from pbd_grasp.learning.execution import run_episode
 from pbd_grasp.learning.sim_episodes import SimEpisodes, command_order
-from pbd_grasp.parameters import load_node_params
+from pbd_grasp.parameters.hybrid_controller import configured_law
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.vocabulary import (
@@ -37,7 +37,7 @@ SIDE = Approach(math.pi / 2, 0.0, 0.0)  # from the side, fingers across the box'
 
 @pytest.fixture(scope="module")
 def params():
-    return ControllerParams.from_dict(load_node_params("hybrid_controller"))
+    return configured_law("hybrid")
 
 
 def wrap(duration_s, approach=SIDE):
@@ -86,7 +86,7 @@ def run_lockstep(cell, loop, plan, plan_id="p1", corrupt_tick=None):
 
 def test_the_nodes_logic_in_lockstep_grasps_as_the_sweep_episode(params):
     cell = Cell()
-    result = run_lockstep(cell, ControllerEpisodes(params), wrap(2.0))
+    result = run_lockstep(cell, ControllerEpisodes("hybrid", params, Watchdog()), wrap(2.0))
     reference, _ = run_episode(HandSimulator(list(SCENE)), wrap(2.0), params=params)
     assert result.outcome == reference.outcome == FORCE_CLOSURE
     assert result.state.tick == 2000 and result.timeouts == 0
@@ -97,7 +97,7 @@ def test_the_nodes_logic_in_lockstep_grasps_as_the_sweep_episode(params):
 
 def test_a_bad_command_is_dropped_counted_and_the_last_one_held(params):
     cell = Cell()
-    result = run_lockstep(cell, ControllerEpisodes(params), wrap(0.2), corrupt_tick=50)
+    result = run_lockstep(cell, ControllerEpisodes("hybrid", params, Watchdog()), wrap(0.2), corrupt_tick=50)
     assert cell.rejections and cell.rejections[0][0] == 1 and "nan" in cell.rejections[0][1].lower()
     assert cell.episodes.rejected == 1 and result.state.tick == 200
     warn, _message, values = cell.episodes.diagnostics()
@@ -130,7 +130,7 @@ def test_command_order_names_the_standard_order_a_permutation_or_nothing():
 
 
 def test_the_controller_refuses_malformed_states_naming_them(params):
-    loop = ControllerEpisodes(params)
+    loop = ControllerEpisodes("hybrid", params, Watchdog())
     loop.begin("p1", wrap(0.2), 0.2, 5.0, None)
     assert loop.joint_state(0, 0, ["spread"], [0.0]) == lockstep.REJECT
     assert loop.tactile(0, 0, 0, [], [1.0, 2.0]) == lockstep.REJECT

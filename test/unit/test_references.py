@@ -13,6 +13,8 @@ TEXT = {".md", ".yaml", ".yml", ".py", ".sh", ".xml", ".cfg", ".toml", ".json", 
 DOTTED = re.compile(r"(?<![\w./-])pbd_grasp(?:\.[A-Za-z_]\w*)+")
 FILE_NAME = re.compile(r"\.(yaml|yml|py|xml|md|json|txt|log|sqlite|mcap)$")  # pbd_grasp.yaml is a file name
 SELF = {"test/unit/test_layers.py", "test/unit/test_references.py"}  # their made-up names are examples
+# Entry-point groups (the keys of setup.py's entry_points, e.g. pbd_grasp.control_laws) are names, not modules.
+GROUPS = frozenset(re.findall(r'"(pbd_grasp\.\w+)": \[', (ROOT / "setup.py").read_text()))
 # A repository path: top-level folder, then a path ending in a file with an extension or a folder's slash.
 PATHS = re.compile(r"(?<![\w./-])((?:pbd_grasp|config|docs|models|test|scripts|msg_defs|bags|examples)/"
                    r"[\w./<>*{},-]*\w(?:\.\w+|/))")
@@ -67,7 +69,8 @@ def stale() -> list[str]:
         where = file.relative_to(ROOT)
         if str(where) in SELF:
             continue
-        found += [f"{where}: {m}" for m in DOTTED.findall(text) if not FILE_NAME.search(m) and not dotted_exists(m)]
+        found += [f"{where}: {m}" for m in DOTTED.findall(text)
+                  if not FILE_NAME.search(m) and m not in GROUPS and not dotted_exists(m)]
         found += [f"{where}: {m}" for m in PATHS.findall(text) if not path_exists(m)]
     return sorted(set(found))
 
