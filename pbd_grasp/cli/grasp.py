@@ -129,7 +129,8 @@ def run(args) -> int:
               f"epsilon_l1 {out['epsilon_l1']:.4f}  volume_l1 {out['volume_l1']:.4g}")
         print(f"  contact force {out['contact_force_n']:.2f} N (sum of the simulated contact normal forces); "
               f"controller {c.get('phase')} at a pad force of {c.get('pad_force_n', math.nan):.2f} N "
-              f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N)")
+              f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N), law {c.get('law', '?')}"
+              + (f"; {c['failure']}" if c.get("failure") else ""))
         print(f"  sim {out['sim_time_s']:.2f} s, wall {out['wall_time_s']:.2f} s, {out['tick_timeouts']} tick "
               f"timeouts; logs {out['logs']}")
         for key in ("plot", "snapshot", "bag"):

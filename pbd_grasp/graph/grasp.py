@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticArray
 from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
 from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
@@ -60,10 +61,10 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
         with client:
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
-            result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
-                                    bag, here, law)
+            result, status, verdict = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s,
+                                             progress, bag, here, law)
             stop_recorder_last(launcher)
-    out = summary(result, status, time.perf_counter() - wall_start)
+    out = summary(result, status, time.perf_counter() - wall_start, verdict)
     if bag:
         out["bag"] = str(bag)
     out["logs"], out["domain_id"] = str(log_dir), domain
@@ -79,9 +80,11 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
 
 def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, law):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
-    `plan`; (its GraspResult, the controller's statuses of it)."""
+    `plan`; (its GraspResult, the controller's statuses of it, the law and failure its last /diagnostics
+    of it name)."""
     results = client.collect(GraspResult, "/grasp/result", EVENTS)
     status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+    diagnostics = client.collect(DiagnosticArray, "/diagnostics", EVENTS)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                   "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
                   "variant": plan.object_variant, "camera_rate_hz": 0.0}
@@ -121,13 +124,25 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
                       "grasp result from hand_sim")
     client.spin_for(STATUS_TAIL_S)
-    return next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id]
+    return (next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id],
+            controller_verdict(diagnostics, plan.plan_id))
 
 
-def summary(result, status: list, wall_s: float) -> dict:
+def controller_verdict(diagnostics: list, plan_id: str) -> dict[str, str]:
+    """{'law': ..., 'failure': ...} of hybrid_controller's last /diagnostics about plan `plan_id` ({} if none)."""
+    for array in reversed(diagnostics):
+        for status in array.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == "hybrid_controller" and values.get("plan_id") == plan_id:
+                return {k: values.get(k, "") for k in ("law", "failure")}
+    return {}
+
+
+def summary(result, status: list, wall_s: float, verdict: dict | None = None) -> dict:
     """The printed fields: the GraspResult's (grasp_force_n = the simulator's sum of the hand-object
     contact normal forces) and the controller's last status (its grasp_force_n = the filtered pad
-    force the law controls), with the range of the latter after 3 s of simulated time."""
+    force the law controls), with the range of the latter after 3 s of simulated time; verdict: the law
+    and its failure ('' or e.g. "law 'x' returned NaN at tick 812") from the controller's /diagnostics."""
     last = status[-1] if status else None
     late = [s.grasp_force for s in status if stamp_s(s.header.stamp) >= 3.0]
     return {
@@ -145,5 +160,5 @@ def summary(result, status: list, wall_s: float) -> dict:
             "pad_force_after_3s_n": [min(late), max(late)] if late else None,
             "ticks": last.ticks, "rejected_inputs": last.rejected_inputs,
             "update_p50_s": last.update_p50, "update_p99_s": last.update_p99,
-        },
+        } | (verdict or {}),
     }

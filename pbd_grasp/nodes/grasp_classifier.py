@@ -18,11 +18,12 @@ from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from sensor_msgs.msg import JointState
 
-from pbd_grasp.grasp_recognition.classifier import GraspClassifier
+from pbd_grasp.grasp_recognition import models
 from pbd_grasp.grasp_recognition.features import glove_vector, quaternion_xyzw
 from pbd_grasp.grasp_recognition.segmentation import GraspSegmenter, SegmenterConfig
+from pbd_grasp.infra.plugins import PluginNotFound
 from pbd_grasp.infra.streams import StampGuard
-from pbd_grasp.parameters import section
+from pbd_grasp.parameters import ParameterError, section
 from pbd_grasp.parameters.grasp_classifier import SCHEMA
 from pbd_grasp.robot import limits
 from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, run_node
@@ -40,14 +41,18 @@ def _time_msg(seconds: float) -> Time:
 
 
 class GraspClassifierNode(CellNode):
-    """Thin wrapper: messages -> arrays -> GraspSegmenter -> GraspClassifier -> HumanGrasp."""
+    """Thin wrapper: messages -> arrays -> GraspSegmenter -> the classifier model (parameter classifier,
+    pbd_grasp.grasp_recognition.models) -> HumanGrasp."""
 
     def __init__(self) -> None:
         super().__init__("grasp_classifier")
         self.p = declare(self, SCHEMA, self._apply)
         self.segmenter = GraspSegmenter(SegmenterConfig.from_params(section(self.p, "segmentation")),
                                         self.p["max_stamp_jump_s"])
-        self.classifier = GraspClassifier.load(self.p["model_path"] or None)
+        try:
+            self.classifier = models.load(self.p["classifier"], self.p["model_path"] or None)
+        except PluginNotFound as exc:
+            raise ParameterError(f"parameter 'classifier': {exc}") from None
         self._wrist = _NO_POSE
         self._wrist_s = -np.inf
         self._wrist_stamps = StampGuard(self.p["max_stamp_jump_s"])  # the tracker's stream, like the glove's

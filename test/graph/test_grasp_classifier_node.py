@@ -1,9 +1,11 @@
 """grasp_classifier as a real process: bad samples (NaN, wrong names, out of order, one stamped in the
 far future) are dropped with a logged reason, the node keeps running, and a recorded demonstration
-replayed ~5x faster than real time is still recognized."""
+replayed ~5x faster than real time is still recognized, by either model in the tree (parameter
+classifier); a model that is not installed is refused at start."""
 import math
 import time
 
+import pytest
 from geometry_msgs.msg import PoseStamped
 from pbd_grasp_msgs.msg import HumanGrasp
 from rclpy.executors import SingleThreadedExecutor
@@ -12,6 +14,7 @@ from sensor_msgs.msg import JointState
 from pbd_grasp.glove.demonstration import generate_demonstration
 from pbd_grasp.glove.demonstrator import Variability
 from pbd_grasp.glove.hand_model import SENSOR_NAMES
+from pbd_grasp.graph.processes import NodeDied
 from pbd_grasp.ros.qos import LATCHED, STREAM
 from pbd_grasp.vocabulary import TablePose
 
@@ -20,8 +23,9 @@ def stamp(msg, t_s):
     msg.header.stamp.sec, msg.header.stamp.nanosec = int(t_s), int(round((t_s % 1) * 1e9))
 
 
-def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launcher, rclpy_node):
-    launch_node("grasp_classifier", topics=["/grasp/human"])
+@pytest.mark.parametrize("classifier", ["logistic", "knn"])
+def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launcher, rclpy_node, classifier):
+    launch_node("grasp_classifier", {"classifier": classifier}, topics=["/grasp/human"])
     executor = SingleThreadedExecutor(context=rclpy_node.context)
     executor.add_node(rclpy_node)
     out = []
@@ -76,3 +80,11 @@ def test_bad_input_is_dropped_and_a_fast_replay_is_recognized(launch_node, launc
     assert "non-finite" in log and "18 named sensors" in log and "unknown ['elbow']" in log
     assert "not after the previous" in log
     assert "more than 10 s after the previous" in log
+
+
+def test_a_classifier_that_is_not_installed_is_refused_at_start_naming_the_installed_ones(launch_node):
+    with pytest.raises(NodeDied) as died:
+        launch_node("grasp_classifier", {"classifier": "forest"}, topics=["/grasp/human"], timeout_s=20)
+    assert died.value.returncode == 2
+    assert "parameter 'classifier': no grasp classifier 'forest' is installed; installed: knn, logistic" in \
+        died.value.last_lines
