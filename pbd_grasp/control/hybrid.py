@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from pbd_grasp.control.law import Setpoints
+from pbd_grasp.control.law import Setpoints, clip_into
 from pbd_grasp.control.params import HYBRID_PARAMETERS, ControllerParams
 from pbd_grasp.vocabulary import CLOSING, FAILED, HOLDING, IDLE, RAMPING, SETTLED
 
@@ -178,19 +178,9 @@ class HybridController:
         c1 = (s10 * f0 + s12 * f2) + (s11 * f1 + s13 * f3)
         c2 = (s20 * f0 + s22 * f2) + (s21 * f1 + s23 * f3)
         c3 = (s30 * f0 + s32 * f2) + (s31 * f1 + s33 * f3)
-        l0, l1, l2, l3 = self._lim
-        if abs(c0) > l0 or abs(c1) > l1 or abs(c2) > l2 or abs(c3) > l3:
+        if clip_into(self._cmd, c0, c1, c2, c3, self._lim):
             self.saturated_ticks += 1
-            c0 = min(max(c0, -l0), l0)
-            c1 = min(max(c1, -l1), l1)
-            c2 = min(max(c2, -l2), l2)
-            c3 = min(max(c3, -l3), l3)
-        cmd = self._cmd
-        cmd[0] = c0
-        cmd[1] = c1
-        cmd[2] = c2
-        cmd[3] = c3
-        return cmd
+        return self._cmd
 
     def _advance_phase(self, force: float, t: float) -> float:
         """Phase transitions of Fig. 7; returns the closure force set-point for this tick [N]."""

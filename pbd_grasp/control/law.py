@@ -63,6 +63,23 @@ class Setpoints:
             object.__setattr__(self, name, values)
 
 
+def clip_into(cmd: np.ndarray, c0: float, c1: float, c2: float, c3: float, lim: tuple) -> bool:
+    """Write the torques (c0, c1, c2, c3) [N m], each clipped to +-lim[i] (4 floats), into cmd (4,);
+    True when one is at or beyond its limit (a saturated tick). Python floats: no array per tick."""
+    l0, l1, l2, l3 = lim
+    saturated = abs(c0) >= l0 or abs(c1) >= l1 or abs(c2) >= l2 or abs(c3) >= l3
+    if saturated:
+        c0 = min(max(c0, -l0), l0)
+        c1 = min(max(c1, -l1), l1)
+        c2 = min(max(c2, -l2), l2)
+        c3 = min(max(c3, -l3), l3)
+    cmd[0] = c0
+    cmd[1] = c1
+    cmd[2] = c2
+    cmd[3] = c3
+    return saturated
+
+
 @runtime_checkable
 class ControlLaw(Protocol):
     """A grasp control law (module docstring). update's q_rad: (4,) spread, f1, f2, f3 proximal

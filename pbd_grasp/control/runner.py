@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from pbd_grasp.control.law import ControlLaw, Setpoints
+from pbd_grasp.control.law import ControlLaw, Setpoints, clip_into
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import FAILED, IDLE, SETTLED, TICK_S, WATCHDOG
 
@@ -28,7 +28,6 @@ from pbd_grasp.vocabulary import FAILED, IDLE, SETTLED, TICK_S, WATCHDOG
 _S_LO, _S_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.SPREAD_RANGE_RAD, (-1, 1)))
 _P_LO, _P_HI = (b + s * limits.STATE_MARGIN_RAD for b, s in zip(limits.PROXIMAL_RANGE_RAD, (-1, 1)))
 _F_HI = limits.MAX_PAD_FORCE_N
-_L0, _L1, _L2, _L3 = limits.TORQUE_LIMIT_NM
 WATCHDOG_ACTIONS = ("hold", "open")
 OVERRUNS = 2  # consecutive ticks over the budget that stop the episode (one may be a GC pause)
 
@@ -183,18 +182,9 @@ class LawRunner:
         c0, c1, c2, c3 = out.tolist()
         if not math.isfinite(c0 + c1 + c2 + c3):
             return self._stop("returned NaN" if math.isnan(c0 + c1 + c2 + c3) else "returned Inf", tick)
-        if abs(c0) >= _L0 or abs(c1) >= _L1 or abs(c2) >= _L2 or abs(c3) >= _L3:
+        if clip_into(self._cmd, c0, c1, c2, c3, limits.TORQUE_LIMIT_NM):
             self.saturated_ticks += 1
-            c0 = min(max(c0, -_L0), _L0)
-            c1 = min(max(c1, -_L1), _L1)
-            c2 = min(max(c2, -_L2), _L2)
-            c3 = min(max(c3, -_L3), _L3)
-        cmd = self._cmd
-        cmd[0] = c0
-        cmd[1] = c1
-        cmd[2] = c2
-        cmd[3] = c3
-        return cmd
+        return self._cmd
 
     def _stop(self, what: str, tick: int) -> np.ndarray:
         """The law broke at episode tick `tick`: zero torques from now on, the failure named."""
