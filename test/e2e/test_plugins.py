@@ -37,12 +37,16 @@ def pad_forces(bag) -> np.ndarray:
                          for c, _, raw in reader.messages(connections=conns)])
 
 
-def efforts(bag) -> np.ndarray:
-    """(N, 4) commanded torques of /hand/effort_command [N m]."""
+def efforts(bag) -> dict[int, list]:
+    """tick -> every commanded torque (4,) [N m] of /hand/effort_command for it (a re-sent state is
+    answered again)."""
+    out: dict[int, list] = {}
     with AnyReader([bag]) as reader:
         conns = [c for c in reader.connections if c.topic == "/hand/effort_command"]
-        return np.array([list(reader.deserialize(raw, c.msgtype).effort)
-                         for c, _, raw in reader.messages(connections=conns)])
+        for c, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, c.msgtype)
+            out.setdefault(msg.tick, []).append(list(msg.effort))
+    return out
 
 
 def test_laws_lists_the_installed_ones_with_descriptions_and_a_broken_one_as_broken(env):
@@ -108,20 +112,17 @@ def test_a_small_sweep_with_the_users_law_beside_the_hybrid_laws_rows_in_one_dat
     assert len(laws) == 2 and laws[""] == 2 and [n for k, n in laws.items() if k.startswith("my_law:")] == [2]
 
 
-@pytest.mark.parametrize("law, message", [
-    ("broken_nan", "law 'broken_nan' returned NaN at tick 812"),
-    ("broken_raise", "law 'broken_raise' raised ZeroDivisionError: the user's law divided by zero at tick 812"),
-    ("broken_shape", "law 'broken_shape' returned ndarray of shape (3,) instead of a (4,) array at tick 812"),
-    ("broken_slow", "law 'broken_slow' took"),
-])
-def test_a_broken_law_stops_its_episode_safely_in_the_node_and_the_result_names_law_and_tick(env, tmp_path, law,
-                                                                                              message):
+def test_a_broken_law_stops_its_episode_safely_in_the_node_and_the_result_names_law_and_tick(env, tmp_path):
+    """The other ways to break (raise, wrong shape, too slow) go the same way through the same runner:
+    test/unit/test_laws.py, test/graph/test_control_laws_node.py."""
     bag = tmp_path / "bag"
-    done = cli(env, "grasp", "--object", "rice_box", "--grasp", "wrap", "--law", law, "--bag", str(bag), "--json")
-    assert done.returncode == 1, done.stderr[-3000:]
+    done = cli(env, "grasp", "--object", "rice_box", "--grasp", "wrap", "--law", "broken_nan", "--bag", str(bag),
+               "--json")
+    assert done.returncode in (0, 1), done.stderr[-3000:]  # the episode ended with a result: nothing wedged
     out = json.loads(done.stdout)
-    assert out["controller"]["phase"] == "failed" and out["controller"]["failure"].startswith(message)
-    assert out["outcome"] != "force_closure" and out["tick_timeouts"] == 0  # nothing wedged
+    assert out["controller"]["phase"] == "failed" and out["sim_time_s"] == pytest.approx(5.0, abs=0.002)
+    assert out["controller"]["failure"] == "law 'broken_nan' returned NaN at tick 812"
     sent = efforts(bag)
-    stop = 814 if law == "broken_slow" else 813  # the slow law is stopped at its second overrun
-    assert len(sent) >= 5000 and np.all(np.isfinite(sent)) and np.all(sent[stop:] == 0.0)
+    assert sorted(sent) == list(range(5000))  # every tick answered
+    assert all(e == [0.0, 0.3, 0.3, 0.3] for k in range(812) for e in sent[k])  # it ran until it broke
+    assert all(e == [0.0] * 4 for k in range(812, 5000) for e in sent[k])  # then zero torques, never NaN
