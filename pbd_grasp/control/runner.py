@@ -138,10 +138,12 @@ class LawRunner:
         return self._cmd
 
     # ----------------------------------------------------------------- the tick
-    def update(self, q_rad, tactile_n, time_s: float, now_s: float | None = None) -> np.ndarray:
+    def update(self, q_rad, tactile_n, time_s: float, now_s: float | None = None,
+               tick: int | None = None) -> np.ndarray:
         """One tick: q_rad (4,) [rad], tactile_n (3,) [N], time_s: simulated time of the state [s];
-        now_s: the watchdog's clock when the state arrived [s] (default time_s). Returns the (4,)
-        command [N m] (the same buffer every tick: copy it to keep it)."""
+        now_s: the watchdog's clock when the state arrived [s] (default time_s); tick: the lane's tick
+        id of the state, named in a failure (default the law's own count of the episode's ticks).
+        Returns the (4,) command [N m] (the same buffer every tick: copy it to keep it)."""
         if type(q_rad) is not np.ndarray:
             q_rad = np.asarray(q_rad, dtype=float)
         if type(tactile_n) is not np.ndarray:
@@ -160,8 +162,9 @@ class LawRunner:
         self.ticks += 1
         if not self._active or self.law_failure:
             return self._cmd
-        tick = self.episode_tick
-        self.episode_tick = tick + 1
+        if tick is None:
+            tick = self.episode_tick
+        self.episode_tick += 1
         start = time.thread_time()
         try:
             out = self.law.update(q_rad, tactile_n, time_s)

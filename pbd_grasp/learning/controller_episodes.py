@@ -206,7 +206,7 @@ class ControllerEpisodes:
         self._tactile[:] = pairing.tactile
         self._time_s = pairing.stamp_ns * 1e-9
         start = time.perf_counter()
-        self._cmd = self.law.update(self._q, self._tactile, self._time_s, start)
+        self._cmd = self.law.update(self._q, self._tactile, self._time_s, start, pairing.tick)
         self._update_s[self._n_updates % TIMING_WINDOW] = time.perf_counter() - start
         self._n_updates += 1
         return self.command_bytes(self._cmd, pairing.tick)

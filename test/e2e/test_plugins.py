@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sqlite3
 import subprocess
 import sys
@@ -121,8 +122,13 @@ def test_a_broken_law_stops_its_episode_safely_in_the_node_and_the_result_names_
     assert done.returncode in (0, 1), done.stderr[-3000:]  # the episode ended with a result: nothing wedged
     out = json.loads(done.stdout)
     assert out["controller"]["phase"] == "failed" and out["sim_time_s"] == pytest.approx(5.0, abs=0.002)
-    assert out["controller"]["failure"] == "law 'broken_nan' returned NaN at tick 812"
+    failure = re.fullmatch(r"law 'broken_nan' returned NaN at tick (\d+)", out["controller"]["failure"])
+    assert failure, out["controller"]["failure"]
+    # the lane's tick: its 813th step, later by the states answered (with zeros) before the plan arrived
+    broke = int(failure.group(1))
     sent = efforts(bag)
     assert sorted(sent) == list(range(5000))  # every tick answered
-    assert all(e == [0.0, 0.3, 0.3, 0.3] for k in range(812) for e in sent[k])  # it ran until it broke
-    assert all(e == [0.0] * 4 for k in range(812, 5000) for e in sent[k])  # then zero torques, never NaN
+    before = [e for k in range(broke) for e in sent[k]]
+    assert sum(e == [0.0, 0.3, 0.3, 0.3] for e in before) >= 812 and all(e in ([0.0, 0.3, 0.3, 0.3], [0.0] * 4)
+                                                                       for e in before)  # it ran until it broke
+    assert all(e == [0.0] * 4 for k in range(broke, 5000) for e in sent[k])  # then zero torques, never NaN
