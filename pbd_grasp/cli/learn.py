@@ -59,13 +59,20 @@ def register(subparsers) -> None:
                                  "database keeps the rows of each law and its parameters apart)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
+    p.add_argument("--params-file", type=_args.in_file, metavar="YAML",
+                   help="simulator settings over config/hand_sim.yaml: 'hand_sim: ros__parameters: {breakaway: "
+                        "true, ...}' (docs/parameters.md); they enter the jobs' keys")
     p.set_defaults(func=run, check=check)
 
 
 def check(args) -> None:
-    """A control law other than the default runs dynamic episodes only."""
+    """--params-file read and checked (the simulator overrides of every job); a control law other than
+    the default runs dynamic episodes only."""
     if args.law != registry.DEFAULT_LAW and args.mode == KINEMATIC:
         raise ValueError(f"--law {args.law} needs --mode dynamic (kinematic closes run no control law)")
+    from pbd_grasp.parameters.overlay import sweep_overlay
+
+    args.sim = sweep_overlay(args.params_file)
 
 
 def settings_from(args) -> dict:
@@ -104,7 +111,7 @@ def run(args) -> int:
     db = args.db or experience.default_db_path()
     todo = make_approaches(args, settings)
     jobs = sweep.learn_jobs(args.object, args.grasp, args.mode, args.variant, todo, settings,
-                            args.mapping, early_stop=args.early_stop, law=args.law)
+                            args.mapping, early_stop=args.early_stop, sim=args.sim, law=args.law)
     report = sweep.run_sweep(jobs, db, workers=args.workers, scheduler=args.scheduler,
                              progress=not args.no_progress, desc=f"learn {args.object}/{args.grasp}/{args.mode}")
     if args.json:

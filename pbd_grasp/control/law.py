@@ -32,6 +32,10 @@ import numpy as np
 
 from pbd_grasp.parameters import Parameter
 
+# The grasp force set-point of the paper's experiments (section 5.1: 5 N) [N]: the default of a plan,
+# of the controller's set-points and of hybrid_controller's default_force_setpoint_n.
+PAPER_FORCE_N = 5.0
+
 
 @dataclass(frozen=True)
 class Setpoints:
@@ -44,7 +48,7 @@ class Setpoints:
     """
 
     spread_rad: float
-    force_n: float = 5.0
+    force_n: float = PAPER_FORCE_N
     centering_rad: float = 0.0
     stability_rad: float = 0.0
     preshape_rad: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)

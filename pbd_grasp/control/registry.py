@@ -94,8 +94,12 @@ def add_law_argument(parser, what: str) -> None:
                              f"ones, entry points of group {GROUP})")
 
 
-def check_started_here(law: str, remote) -> None:
-    """ValueError when `--law` names another law than the default for a hybrid_controller in `remote`
-    (not started by the command: its law is set where it runs)."""
-    if law != DEFAULT_LAW and "hybrid_controller" in remote:
-        raise ValueError(f"--law {law} needs hybrid_controller here: start the remote one with law:={law} instead")
+def law_overlay(law: str, external, params: dict) -> dict:
+    """`params` ({node: {name: value}}, the command's parameter overlay) with hybrid_controller's law set
+    to `--law` when it is not the default; ValueError when hybrid_controller is `external` (not started
+    by the command: its law is set where it runs)."""
+    if law == DEFAULT_LAW:
+        return params
+    if "hybrid_controller" in external:
+        raise ValueError(f"--law {law} needs hybrid_controller here: start the external one with law:={law} instead")
+    return params | {"hybrid_controller": params.get("hybrid_controller", {}) | {"law": law}}

@@ -5,16 +5,15 @@
 same names already on the domain (another cell: two would answer each other's requests), says when they are
 on the graph and then keeps them running until it is stopped (Ctrl-C, SIGTERM) or one of them dies
 (NodeDied, named with its last log lines). The orchestrating command on the other host (`pbd-grasp demo
---remote ...`, `pbd-grasp grasp --remote ...`) finds them there and starts the rest.
+--external ...`, `pbd-grasp grasp --external ...`) finds their roles' contracts there and starts the rest.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from pbd_grasp.graph.client import shared_client
+from pbd_grasp.graph.client import START_S, shared_client
 from pbd_grasp.graph.processes import Launcher, discovery
 
-START_S = 60.0  # node processes up and on the graph [s]
 WATCH_S = 1.0  # spin period while serving [s]
 
 

@@ -20,6 +20,7 @@ from typing import Any, Callable
 import numpy as np
 
 from pbd_grasp.control import DEFAULT_LAW, LawRunner, Setpoints, Watchdog, registry
+from pbd_grasp.control.law import PAPER_FORCE_N
 from pbd_grasp.learning.early_stop import EarlyStop
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.vocabulary import (
@@ -35,7 +36,7 @@ from pbd_grasp.vocabulary import (
 WATCH_EVERY_TICKS = 10  # run_episode's watch is called every this many ticks (10 ms)
 
 
-def controller_setup(plan: PlannedGrasp, default_force_n: float = 5.0) -> Setpoints:
+def controller_setup(plan: PlannedGrasp, default_force_n: float = PAPER_FORCE_N) -> Setpoints:
     """The set-points of a plan's episode: its preshape, its gains (all 0: the law's own) and its
     force set-point unless 0, then `default_force_n` [N].
 

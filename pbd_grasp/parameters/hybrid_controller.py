@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from pbd_grasp.control import registry
+from pbd_grasp.control.law import PAPER_FORCE_N
 from pbd_grasp.control.runner import WATCHDOG_ACTIONS, Watchdog
 from pbd_grasp.lane.lockstep import SPIN_S
 from pbd_grasp.parameters import Parameter, Schema, section
@@ -30,7 +31,7 @@ NODE_PARAMETERS = (
               + NEXT_EPISODE, choices=WATCHDOG_ACTIONS, dynamic=True),
     Parameter("open_torque_nm", _W.open_torque_nm, "finger torque of the 'open' safe command" + NEXT_EPISODE,
               "N m", 0.0, 10.0, dynamic=True),
-    Parameter("default_force_setpoint_n", 5.0, "grasp force of a plan whose force_setpoint is 0 (paper: 5 N)"
+    Parameter("default_force_setpoint_n", PAPER_FORCE_N, "grasp force of a plan whose force_setpoint is 0 (paper: 5 N)"
               + NEXT_EPISODE, "N", 0.0, limits.MAX_FORCE_SETPOINT_N, open_low=True, dynamic=True),
     Parameter("status_rate_hz", 10.0, "rate of /controller/status and /diagnostics", "Hz", 0.0, 100.0,
               open_low=True, dynamic=True),
