@@ -45,11 +45,10 @@ def episode(best: dict, gains, error: TablePose = TablePose(0.0, 0.0, 0.0), snap
     `error` from where the hand plans it. Returns the EpisodeLog ('log'), the outcome, per 10 ms
     the box's (x, y) [m] and the touching hand links, and (snapshots) the hand after the approach and
     at the end."""
-    from pbd_grasp.control import ControllerParams
     from pbd_grasp.experiments.figures import plan_of, simulator
     from pbd_grasp.learning.execution import approach_object, run_episode
     from pbd_grasp.learning.sweep import barrett_scheme
-    from pbd_grasp.parameters import load_node_params
+    from pbd_grasp.parameters.hybrid_controller import configured_law
 
     scheme = barrett_scheme(GRASP)
     plan = plan_of(best, OBJECT, GRASP, scheme)
@@ -61,7 +60,7 @@ def episode(best: dict, gains, error: TablePose = TablePose(0.0, 0.0, 0.0), snap
         approach_object(sim, plan)
         start_png = sim.snapshot(*SNAPSHOT_PX)
     sim.reset(displaced, VARIANT, OBJECT)
-    params = ControllerParams.from_dict(load_node_params("hybrid_controller")).with_gains(gains)
+    params = configured_law("hybrid") | {"gains": [float(g) for g in gains]}  # the hybrid law's D
     track = {"t": [], "xy": [], "links": []}
 
     def watch(t, controller, state, s):
@@ -203,8 +202,7 @@ def sliding(ranked: list[dict], gains: np.ndarray, path) -> dict | None:
 
 
 def run(args) -> dict:
-    from pbd_grasp.control import ControllerParams
-    from pbd_grasp.parameters import load_node_params
+    from pbd_grasp.parameters.hybrid_controller import configured_law
 
     ctx = common.Context(args)
     ctx.learn(OBJECT, GRASP, VARIANT, DYNAMIC)
@@ -213,7 +211,7 @@ def run(args) -> dict:
     if not ranked:
         raise ValueError("the rice-box sweep has no force-closure approach to run")
     paper = ranked[min(2, len(ranked) - 1)]  # the third best, as the paper's Fig. 7 (fewer on a small grid)
-    base = np.asarray(ControllerParams.from_dict(load_node_params("hybrid_controller")).gains, dtype=float)
+    base = np.asarray(configured_law("hybrid")["gains"], dtype=float)
     settings = {"default": base}
     settings.update({f"centering and stability x{f:g}": base * np.array([1.0, 1.0, f, f]) for f in args.gain_factor})
     conv = convergence(paper, settings, ctx.out / "fig7_convergence.png")
