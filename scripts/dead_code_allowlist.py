@@ -26,3 +26,11 @@ _.impratio
 _.pytest_collection_modifyitems
 # Fields of service responses and messages a node fills for its peers (PlaceHand.Response.hand_pose)
 _.hand_pose
+# Plug-in classes named only by entry points (setup.py, examples/*/pyproject.toml, test/support/broken_law)
+_.PositionLaw
+_.NearestNeighbours
+_.PadForceLaw
+_.ReturnsInf
+_.Raises
+_.WrongShape
+_.TooSlow

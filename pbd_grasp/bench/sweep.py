@@ -25,6 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from pbd_grasp.control import registry
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.learning import sweep
 from pbd_grasp.learning.early_stop import NAMED_RULES
@@ -73,6 +74,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                         help="simulator settings over config/hand_sim.yaml ('hand_sim: ros__parameters: ...', "
                              "docs/parameters.md)")
+    registry.add_law_argument(parser, "the dynamic grasps and sweeps")
     parser.set_defaults(check=_check)
 
 
@@ -86,7 +88,7 @@ def _check(args) -> None:
 def _jobs(args, settings, grasp: str, mode: str, early_stop: bool = False) -> list[sweep.GraspJob]:
     grid = approaches.configured_grid(settings, args.grid)
     return sweep.learn_jobs(args.object, grasp, mode, args.variant, grid, settings,
-                            early_stop=args.rule if early_stop else "", sim=args.sim)
+                            early_stop=args.rule if early_stop else "", sim=args.sim, law=args.law)
 
 
 def _timed_sweep(jobs, args, progress: bool, db: Path, on_scheduler: bool = True) -> dict:
@@ -279,7 +281,7 @@ def run(args) -> dict:
     settings = load_node_params("experience")
     progress = not args.json
     result = {"object": args.object, "variant": args.variant, "workers": args.workers,
-              "scheduler": args.scheduler, "early_stop_rule": args.rule, "goals": GOALS,
+              "scheduler": args.scheduler, "early_stop_rule": args.rule, "law": args.law, "goals": GOALS,
               "dynamic_grasp": {"grasp": args.dynamic_grasp,
                                 "five_s": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC), args.single),
                                 "early_stop": _single(_jobs(args, settings, args.dynamic_grasp, DYNAMIC, True),

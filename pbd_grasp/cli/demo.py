@@ -6,6 +6,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from pbd_grasp.control import registry
 from pbd_grasp.glove.hand_model import GRASP_NAMES
 from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP
 from pbd_grasp.graph.roles import ROLES, parse_roles
@@ -51,6 +52,7 @@ def register(subparsers) -> None:
     parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                         help="parameters of the started nodes over config/<node>.yaml: sections '<node>: "
                              "ros__parameters: {name: value}' (docs/parameters.md); refused naming a bad one")
+    registry.add_law_argument(parser, "hybrid_controller (its parameter law)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -75,6 +77,7 @@ def check(args) -> None:
 
         started = tuple(n for n in NODES if n not in args.external) + ((BRIDGE,) if args.bridge else ())
         args.params = load_overlay(args.params_file, started, PER_RUN)
+    args.params = registry.law_overlay(args.law, args.external, args.params)
 
 
 def run(args) -> int:

@@ -10,7 +10,7 @@ import time
 
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan
 
-from pbd_grasp.control.params import PAPER_FORCE_N
+from pbd_grasp.control.law import PAPER_FORCE_N
 from pbd_grasp.graph.client import GraphClient, GraphTimeout
 from pbd_grasp.lane.lockstep import COMPOSED_ROUNDS, SPIN_S
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp

@@ -20,7 +20,7 @@ from typing import Callable
 
 import yaml
 
-from pbd_grasp.control.params import PAPER_FORCE_N
+from pbd_grasp.control.law import PAPER_FORCE_N
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.robot import limits
