@@ -234,17 +234,19 @@ def in_process_bound(sim, seconds: float, object_name: str) -> dict:
     CDR bytes packed and read back, the controller's pairing and law (ControllerEpisodes, as the node
     runs them; the plan's object_name is only its label), the command's bytes packed and read,
     `sim.step` on it. Steps/s and the per-tick work [us]."""
-    from pbd_grasp.control import ControllerParams
+    from pbd_grasp.control import DEFAULT_LAW, Watchdog
+    from pbd_grasp.control.law import PAPER_FORCE_N
     from pbd_grasp.infra import cdr
     from pbd_grasp.learning.controller_episodes import ControllerEpisodes
     from pbd_grasp.parameters import load_node_params
+    from pbd_grasp.parameters.hybrid_controller import configured_law
     from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
     from pbd_grasp.vocabulary import HAND_DOF_NAMES, JOINT_NAMES, NS_PER_S, PAD_NAMES, POWER, TICK_NS
 
-    loop = ControllerEpisodes(ControllerParams.from_dict(load_node_params("hybrid_controller")))
-    plan = PlannedGrasp(GraspScheme("wrap", POWER, (0.0,) * 4, force_setpoint_n=5.0, duration_s=600.0), object_name,
-                        Approach(math.pi / 2, 0.0, 0.0), TablePose(0.0, 0.0))
-    loop.begin("bound", plan, plan.scheme.duration_s, 5.0, None)
+    loop = ControllerEpisodes(DEFAULT_LAW, configured_law(), Watchdog.from_dict(load_node_params("hybrid_controller")))
+    plan = PlannedGrasp(GraspScheme("wrap", POWER, (0.0,) * 4, force_setpoint_n=PAPER_FORCE_N, duration_s=600.0),
+                        object_name, Approach(math.pi / 2, 0.0, 0.0), TablePose(0.0, 0.0))
+    loop.begin("bound", plan, plan.scheme.duration_s, PAPER_FORCE_N, None)
     js, tac, codec = cdr.joint_state(JOINT_NAMES), cdr.tactile(PAD_NAMES), cdr.CommandCodec(HAND_DOF_NAMES)
     state = sim.state()
     start = time.perf_counter()

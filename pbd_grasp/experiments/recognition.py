@@ -33,14 +33,16 @@ def add_arguments(p) -> None:
 def measure(args) -> dict:
     """Run both benchmarks; their result dicts under 'grasp' and 'object'."""
     from pbd_grasp.bench import classifier, rfch
+    from pbd_grasp.grasp_recognition import models
 
     out = Path(args.out)
     grasp = classifier.run(argparse.Namespace(
         test_demonstrators=args.demonstrators, trials=args.trials, seed=args.seed, model=None, scales="",
+        classifier=[models.DEFAULT_CLASSIFIER],  # the paper's figure is the shipped model's
         sweep_train_demonstrators=1, sweep_test_demonstrators=1, sweep_trials=1,
         png=str(out / f"{NAME}_confusion.png")))
     objects = rfch.run(argparse.Namespace(scenes=args.scenes, seed=args.seed + 1233, model=None, variant="primitive",
-                                          repeats=1, min_visible=0.5))
+                                          repeats=1, min_visible=0.5, threads=1))
     return {"grasp": grasp, "object": objects}
 
 

@@ -13,6 +13,7 @@ from pbd_grasp_msgs.srv import PlanGrasp
 
 from pbd_grasp.parameters.grasp_mapper import SCHEMA
 from pbd_grasp.planning.mapping import GraspMapping, experience_lookup
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.cell_node import CellNode, run_node
 from pbd_grasp.ros.messages import plan_message, table_pose
 from pbd_grasp.ros.parameters import declare
@@ -41,6 +42,7 @@ class GraspMapperNode(CellNode):
 
     def _plan(self, grasp, object_name: str, pose, plan_id: str) -> GraspPlan:
         """Raises ValueError naming what is wrong with the request."""
+        limits.text("grasp.demonstration_id (the plan's id)", plan_id)
         human = grasp.grasp_type or self.mapping.grasp_for_cutkosky(int(grasp.cutkosky_number))
         planned = self.mapping.plan(human, object_name, table_pose(pose), self.lookup)
         msg = plan_message(planned, plan_id, self.p["object_variant"])

@@ -147,7 +147,7 @@ def check_database(path: Path, write: bool = True) -> None:
     if tables and "attempts" not in tables:
         raise DatabaseRefused(f"{path}: another program's database (tables {sorted(tables)[:8]}, no 'attempts'); "
                               "use another --db; nothing was changed")
-    missing = set(COLUMNS) - {"sim_params"} - columns  # sim_params is added to databases made before it
+    missing = set(COLUMNS) - set(ADDED_COLUMNS) - columns  # ADDED_COLUMNS are added to databases made before them
     if "attempts" in tables and missing:
         raise DatabaseRefused(f"{path}: its 'attempts' table is not this project's (no {sorted(missing)[:6]}); "
                               "use another --db; nothing was changed")
@@ -171,10 +171,9 @@ def connect(db_path: str | os.PathLike, write: bool = True) -> sqlite3.Connectio
         columns = {r[1] for r in conn.execute("PRAGMA table_info(attempts)")}
         if not write:
             missing = [c for c in ADDED_COLUMNS if c not in columns]
-            if missing:
-                conn.close()
-                raise DatabaseRefused(f"{path}: made before the {', '.join(missing)} column(s); open it once for "
-                                      "writing (`pbd-grasp learn`) to add them")
+            if missing:  # made before them: read through a view with their defaults (the file is not changed)
+                extra = ", ".join(f"'' AS {c}" for c in missing)
+                conn.execute(f"CREATE TEMP VIEW attempts AS SELECT *, {extra} FROM main.attempts")
             return conn
         conn.execute("BEGIN IMMEDIATE")  # the write lock within LOCK_TIMEOUT_S, or refused now (not at a job's commit)
         conn.execute("ROLLBACK")

@@ -22,6 +22,7 @@ from test_fuzz_hand_sim import plan_expect
 
 from pbd_grasp.glove.hand_model import GRASP_TYPES
 from pbd_grasp.graph.client import GraphTimeout
+from pbd_grasp.robot import limits
 from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import OBJECTS
 
@@ -36,8 +37,9 @@ def human_expect(grasp) -> str:
     return OK if grasp.cutkosky_number in GRASP_TYPES.values() else BAD
 
 
-def request_expect(grasp, object_name, pose) -> str:
-    if object_name not in OBJECTS or not on_table(pose):
+def request_expect(grasp, object_name, pose, plan_id: str) -> str:
+    # plan_id: the demonstration's id that becomes the plan's, which every node bounds (limits.MAX_ID_CHARS)
+    if object_name not in OBJECTS or not on_table(pose) or len(plan_id) > limits.MAX_ID_CHARS:
         return BAD
     return human_expect(grasp)
 
@@ -77,7 +79,8 @@ def test_fuzz_grasp_mapper(launch_node, launcher, graph, tmp_path):
             tally.fail("plan_grasp", "refused without a reason", mutant)
         if answer.success:
             _plan_ok(tally, "plan_grasp", answer.plan, mutant)
-        tally.record("plan_grasp", answer.success, request_expect(req.grasp, req.object_name, req.object_pose),
+        tally.record("plan_grasp", answer.success, request_expect(req.grasp, req.object_name, req.object_pose,
+                                                                    req.grasp.demonstration_id),
                      mutant, answer.message[:200])
 
     wait_matched(graph, events)
@@ -106,7 +109,8 @@ def test_fuzz_grasp_mapper(launch_node, launcher, graph, tmp_path):
         planned = [p for p in plans[n:] if p.plan_id == plan_id]
         if planned:
             _plan_ok(tally, "event", planned[0], mutant)
-        tally.record("event", bool(planned), request_expect(event.grasp, event.object_name, event.to_pose), mutant)
+        tally.record("event", bool(planned), request_expect(event.grasp, event.object_name, event.to_pose,
+                                                                     event.demonstration_id), mutant)
 
     # A valid event still gives the mapped plan (test_grasp_mapper_node's numbers).
     n = len(plans)
