@@ -57,8 +57,10 @@ async def collect(url: str, topics: set[str] | None = None, seconds: float = 10.
                   keep_times: bool = False, on_subscribed: Callable[[Received], None] = lambda r: None) -> Received:
     """Connect to `url`, subscribe to `topics` (None: every advertised channel, also those advertised
     later) and decode what arrives until `seconds` [s] passed, `done(received)` is true or `stop` is
-    set. keep_times: keep every log time [ns] per topic. on_subscribed(received) after each subscribe."""
+    set, or the server closes the connection. keep_times: keep every log time [ns] per topic.
+    on_subscribed(received) after each subscribe."""
     from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
 
     got = Received()
     subs: dict[int, tuple[str, object, int]] = {}  # subscription id -> topic, decoder, channel id
@@ -69,6 +71,8 @@ async def collect(url: str, topics: set[str] | None = None, seconds: float = 10.
                 frame = await asyncio.wait_for(ws.recv(), timeout=min(left, 0.2))
             except asyncio.TimeoutError:
                 continue
+            except ConnectionClosed:  # the bridge went away (its graph stopped): what arrived is the answer
+                break
             if isinstance(frame, str):
                 await _on_text(ws, json.loads(frame), got, subs, topics, on_subscribed)
             elif frame and frame[0] == MESSAGE_DATA:
