@@ -85,7 +85,10 @@ async def collect(url: str, topics: set[str] | None = None, seconds: float = 10.
                 if keep_times:
                     got.log_times_ns.setdefault(topic, []).append(log_time)
         if subs:
-            await ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": list(subs)}))
+            try:
+                await ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": list(subs)}))
+            except ConnectionClosed:  # closed while we stopped: nothing left to unsubscribe from
+                pass
     return got
 
 
