@@ -1,21 +1,26 @@
 """The `pbd-grasp` command: one verb per module of this package.
 
-A verb module defines `register(subparsers)`, which adds its parser and sets `func=run`
-(`run(args) -> int`, the exit code). Modules are found by name, so adding a verb edits no list here.
-Verb, benchmark and experiment modules import only light modules at their top (rclpy, MuJoCo,
-OpenCV and matplotlib inside `run`), so that `--help` is quick. SIGTERM and SIGHUP end a verb like
-Ctrl-C: whatever it started is stopped on the way out, and the exit code is 128 + the signal's number.
+A verb module `pbd_grasp/cli/<name>.py` defines `register(subparsers)`, which adds the parser of
+verb `<name>` with '_' as '-' (its `help=` a string literal) and sets `func=run` (`run(args) -> int`,
+the exit code). Modules are found by name, so adding a verb edits no list here. Only the verb that
+is run is imported: the others appear in `pbd-grasp --help` with the help line read from their
+source (no import of numpy and the rest for a list of verbs). Verb, benchmark and experiment modules
+import rclpy, MuJoCo, OpenCV and matplotlib inside `run` only, so that `<verb> --help` is quick too.
+SIGTERM and SIGHUP end a verb like Ctrl-C: whatever it started is stopped on the way out, and the
+exit code is 128 + the signal's number.
 """
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import pkgutil
 import signal
 import sys
+from pathlib import Path
 
-from pbd_grasp.learning.cluster import ClusterError
-from pbd_grasp.planning.experience import DatabaseRefused
+EVERY_VERB = "*"  # build_parser(EVERY_VERB): every verb's whole parser (the reference, the tests)
 
 
 class Stopped(BaseException):
@@ -43,21 +48,50 @@ def package_modules(package) -> list:
     return [importlib.import_module(f"{package.__name__}.{name}") for name in names]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every verb module of `pbd_grasp.cli` registered."""
+def verb_modules() -> dict[str, str]:
+    """Verb name -> module name of each public module of this package (`best_grasps` -> `best-grasps`)."""
+    return {info.name.replace("_", "-"): f"{__name__}.{info.name}"
+            for info in sorted(pkgutil.iter_modules(sys.modules[__name__].__path__), key=lambda i: i.name)
+            if not info.name.startswith("_")}
+
+
+def help_line(verb: str, module_name: str) -> str:
+    """The `help=` literal of the `add_parser(verb, ...)` call in the verb module's source, unimported."""
+    source = Path(importlib.util.find_spec(module_name).origin).read_text(encoding="utf-8")
+    for node in ast.walk(ast.parse(source)):
+        if (isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add_parser" and node.args
+                and isinstance(node.args[0], ast.Constant) and node.args[0].value == verb):
+            for keyword in node.keywords:
+                if keyword.arg == "help" and isinstance(keyword.value, ast.Constant):
+                    return keyword.value.value
+    raise LookupError(f"{module_name} has no add_parser({verb!r}, help='...') with a literal help")
+
+
+def build_parser(verb: str | None = EVERY_VERB) -> argparse.ArgumentParser:
+    """The top-level parser: `verb`'s module imported and registered (every verb's for EVERY_VERB),
+    each other verb a parser of its help line only (enough for `pbd-grasp --help` and its choices)."""
     parser = argparse.ArgumentParser(
         prog="pbd-grasp",
         description="Programming-by-Demonstration grasping cell: demos, learning, evaluation, benchmarks.",
     )
     subparsers = parser.add_subparsers(dest="verb", metavar="VERB")
-    for module in package_modules(sys.modules[__name__]):
-        module.register(subparsers)
+    for name, module_name in verb_modules().items():
+        if verb in (name, EVERY_VERB):
+            importlib.import_module(module_name).register(subparsers)
+        else:
+            subparsers.add_parser(name, help=help_line(name, module_name))
     return parser
+
+
+def _verb_in(argv: list[str]) -> str | None:
+    """The verb a command line names: its first word not starting with '-' (the top level has only -h)."""
+    return next((word for word in argv if not word.startswith("-")), None)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `pbd-grasp` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(_verb_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
@@ -70,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
             parser.exit(2, f"pbd-grasp {args.verb}: error: {exc}\n")
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _stop)
+    from pbd_grasp.learning.cluster import ClusterError
+    from pbd_grasp.planning.experience import DatabaseRefused
+
     try:
         return int(args.func(args) or 0)
     except ClusterError as exc:  # no Dask scheduler or workers, or the scheduler lost: its message says which
