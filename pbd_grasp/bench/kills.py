@@ -7,7 +7,8 @@ closure), was there a traceback, did the command hang (no exit within HANG_S of 
 outlive it (ORPHAN_S after its exit: they get SIGTERM through setpriv --pdeathsig and stop as on Ctrl-C), and
 the /dev/shm entries (Fast DDS's shared-memory segments and locks) and /tmp/pbd_grasp_* entries before
 and after. A killed node must end the run non-zero naming it (exit 3); a killed command leaves nothing
-running. `grasp` keeps its logs in /tmp/pbd_grasp_grasp_* by design (it prints where): counted apart.
+running. `grasp` keeps its logs in /tmp/pbd_grasp_grasp_* when it did not reach force closure (it prints
+where; a killed node is such a run): counted apart.
 """
 from __future__ import annotations
 

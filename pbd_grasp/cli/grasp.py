@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 from dataclasses import replace
@@ -56,6 +57,9 @@ def register(subparsers) -> None:
     p.add_argument("--snapshot", type=_args.out_file, help="write a PNG of the final grasp")
     p.add_argument("--bag", type=_args.new_dir, help="record every topic of the grasp (the 3-D scene /scene/markers "
                                                    "included) into this new bag folder")
+    p.add_argument("--logs", type=_args.out_dir, default=None, metavar="DIR",
+                   help="keep each node's log and the controller's episode log (<plan_id>.npz) in DIR (default: a "
+                        "temporary folder, removed when the grasp reaches force closure, kept and named otherwise)")
     p.add_argument("--timeout", type=_args.timeout_s, default=300.0, help="wall-time limit of the episode [s]")
     p.add_argument("--domain-id", type=_args.domain_id,
                    help="ROS_DOMAIN_ID of the started nodes (default: a private random one, printed; with --external: "
@@ -116,20 +120,37 @@ def run(args) -> int:
     from pbd_grasp.ros.messages import plan_message
 
     plan = plan_message(planned_grasp(args), f"grasp_{args.object}_{args.grasp}_{os.getpid()}", args.variant)
+    work = Path(tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))  # the logs unless --logs; the plot's bag
     bag = args.bag
     if args.plot and "hybrid_controller" in args.external and not bag:  # no episode log: the plot from a bag
-        bag = Path(tempfile.mkdtemp(prefix="pbd_grasp_plot_")) / "bag"
+        bag = work / "bag"
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
+    code = 2
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=bag, external=args.external,
-                      params=args.params, compose=args.compose)
+                      log_dir=args.logs or work / "logs", domain_id=args.domain_id, progress=say, bag=bag,
+                      external=args.external, params=args.params, compose=args.compose)
+        code = _report(args, plan, out, bag)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
-        return 3
+        code = 3
     except (TimeoutError, RuntimeError, ValueError, OSError) as exc:  # GraphTimeout, CellRunning, refused plan, bag
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
-        return 2
+    finally:
+        if code == 0 or args.logs:
+            shutil.rmtree(work, ignore_errors=True)
+        else:
+            print(f"pbd-grasp grasp: logs kept in {work / 'logs'} (not force closure; --logs DIR keeps them "
+                  "where you say)", file=sys.stderr)
+    return code
+
+
+def _report(args, plan, out: dict, bag: Path | None) -> int:
+    """The plot and the summary of a finished grasp; 0 for force closure, else 1."""
+    if args.bag is None:  # the plot's temporary bag, removed with the logs
+        out.pop("bag", None)
+    if out["outcome"] == FORCE_CLOSURE and not args.logs:
+        out["logs"] = None  # removed on the way out (run)
     title = f"{plan.barrett_grasp} on {plan.object_name}: {out['outcome']}"
     if args.plot and out["episode_log"]:
         from pbd_grasp.learning.execution import EpisodeLog
@@ -149,11 +170,12 @@ def run(args) -> int:
         print(f"{out['grasp']} on {out['object']} from approach ({approach}) rad: {out['outcome']}  "
               f"epsilon_l1 {out['epsilon_l1']:.4f}  volume_l1 {out['volume_l1']:.4g}")
         print(f"  contact force {out['contact_force_n']:.2f} N (sum of the simulated contact normal forces); "
-              f"controller {c.get('phase')} at a pad force of {c.get('pad_force_n', math.nan):.2f} N "
-              f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N), law {c.get('law', '?')}"
+              f"controller {c.get('phase')} at a closure force of {c.get('pad_force_n', math.nan):.2f} N (its "
+              f"filtered T-weighted pad forces; set-point {c.get('force_setpoint_n', math.nan):.2f} N), law "
+              f"{c.get('law', '?')}"
               + (f"; {c['failure']}" if c.get("failure") else ""))
         print(f"  sim {out['sim_time_s']:.2f} s, wall {out['wall_time_s']:.2f} s, {out['tick_timeouts']} tick "
-              f"timeouts; logs {out['logs']}")
+              f"timeouts" + (f"; logs {out['logs']}" if out["logs"] else ""))
         for key in ("plot", "snapshot", "bag"):
             if key in out:
                 print(f"  {key}: {out[key]}")
