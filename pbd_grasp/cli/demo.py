@@ -103,11 +103,14 @@ def run(args) -> int:
         return 2
     from pbd_grasp.viz.demo_outputs import write_outputs
 
-    outputs = write_outputs(Path(report.bag), out, report.plan_id)
+    title = f"{report.object_name}: {report.barrett_grasp} grasp, {report.outcome.replace('_', ' ')}"
+    outputs = write_outputs(Path(report.bag), out, report.plan_id, title)
     summary = asdict(report) | {"success": report.success, "outputs": outputs}
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:
-        print(f"demo: {'force closure' if report.success else report.outcome} in {report.wall_time_s:.1f} s wall; "
-              f"bag {report.bag}; plots {', '.join(str(v) for v in outputs.values())}")
+        print(f"demo: {'force closure' if report.success else report.outcome} in {report.wall_time_s:.1f} s wall")
+        print(f"  bag:   {report.bag}")
+        print("  plots: " + ", ".join(outputs[k] for k in ("grasp_log", "final_grasp") if k in outputs))
+        print(f"  data:  {outputs['topic_counts']} (messages per topic), {out / 'logs'} (each node's output)")
     return 0 if report.success else 1

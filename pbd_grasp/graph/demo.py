@@ -252,8 +252,8 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
     report.outcome, report.epsilon_l1, report.volume_l1 = result.outcome, result.epsilon_l1, result.volume_l1
     report.grasp_force_n, report.sim_time_s = round(result.grasp_force, 3), round(result.sim_time, 3)
     say(f"[6/6] robot grasp: {result.outcome}, epsilon_l1 {result.epsilon_l1:.4f}, volume_l1 "
-        f"{result.volume_l1:.3g}, force {result.grasp_force:.2f} N after {result.sim_time:.1f} s sim "
-        f"({result.wall_time:.1f} s wall)")
+        f"{result.volume_l1:.3g}, contact force {result.grasp_force:.2f} N (sum of the hand-object normal "
+        f"forces) after {result.sim_time:.1f} s sim ({result.wall_time:.1f} s wall)")
 
 
 # The parameters the demo sets per run (node_parameters): a --params-file may not set them.

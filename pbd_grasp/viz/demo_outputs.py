@@ -81,15 +81,16 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path | None:
     return plot_grasp_log(path, t, log["q_rad"], log["tactile_n"], force, setpoint, title=title)
 
 
-def write_outputs(bag: Path, out: Path, plan_id: str = "") -> dict[str, str]:
-    """Write out/grasp_log.png (Fig. 7 style) and out/topic_counts.json; returns their paths by name,
-    with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when it exists."""
+def write_outputs(bag: Path, out: Path, plan_id: str = "", title: str = "robot grasp") -> dict[str, str]:
+    """Write out/grasp_log.png (Fig. 7 style, `title` + "(from the bag)") and out/topic_counts.json;
+    returns their paths by name, with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when
+    it exists."""
     out = Path(out)
     outputs = {}
     counts_path = out / "topic_counts.json"
     safefile.write(counts_path, json.dumps(topic_counts(bag), indent=1, sort_keys=True), root=out)
     outputs["topic_counts"] = str(counts_path)
-    plot = plot_bag(bag, out / "grasp_log.png", "robot grasp (from the bag)")
+    plot = plot_bag(bag, out / "grasp_log.png", f"{title} (from the bag)")
     if plot is not None:
         outputs["grasp_log"] = str(plot)
     snapshot = out / f"{plan_id}.png"

@@ -11,8 +11,13 @@ import numpy as np  # noqa: E402
 
 from pbd_grasp.infra import safefile  # noqa: E402
 
-PAD_LABELS = ("pad f1", "pad f2", "pad f3")
+PAD_LABELS = ("pad f1 (normal force)", "pad f2 (normal force)", "pad f3 (normal force)")
 JOINT_LABELS = ("spread", "f1", "f2", "f3")
+# f1 and f2 close alike (the same preshape, the same force): wide solid under narrower dashed and
+# dotted lines, so that a curve drawn on another still shows
+STYLES = ({"ls": "-", "lw": 2.6, "alpha": 0.55}, {"ls": "--", "lw": 1.4}, {"ls": ":", "lw": 1.8},
+          {"ls": "-.", "lw": 1.2})
+CLOSURE_LABEL = "closure force (the controller's, filtered; hybrid: 0.5 f1 + 0.5 f2 + f3)"
 
 
 def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tactile_n: np.ndarray,
@@ -25,17 +30,17 @@ def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tact
     Returns the written path.
     """
     t = np.asarray(time_s) - (time_s[0] if len(time_s) else 0.0)
-    fig, (ax_f, ax_q) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    fig, (ax_f, ax_q) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
     for i, label in enumerate(PAD_LABELS):
-        ax_f.plot(t, tactile_n[:, i], lw=0.8, label=label)
+        ax_f.plot(t, tactile_n[:, i], label=label, **STYLES[i])
     if grasp_force_n is not None:
-        ax_f.plot(t, grasp_force_n, "k", lw=1.5, label="closure force (filtered)")
+        ax_f.plot(t, grasp_force_n, "k", lw=1.5, label=CLOSURE_LABEL)
     if force_setpoint_n is not None:
-        ax_f.plot(t, force_setpoint_n, "k--", lw=1.0, label="set-point")
+        ax_f.plot(t, force_setpoint_n, "k--", lw=1.0, label="closure force set-point")
     ax_f.set_ylabel("force [N]")
     ax_f.legend(fontsize=8, loc="upper left")
     for i, label in enumerate(JOINT_LABELS):
-        ax_q.plot(t, np.degrees(q_rad[:, i]), lw=1.0, label=label)
+        ax_q.plot(t, np.degrees(q_rad[:, i]), label=label, **STYLES[i])
     ax_q.set_ylabel("joint angle [deg]")
     ax_q.set_xlabel("time [s]")
     ax_q.legend(fontsize=8, loc="upper left")
