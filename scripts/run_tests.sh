@@ -10,7 +10,7 @@ dead_code_paths=(pbd_grasp test scripts/dead_code_allowlist.py)
 [ -d examples ] && dead_code_paths+=(examples)
 vulture "${dead_code_paths[@]}" --min-confidence 60 --ignore-decorators "@pytest.fixture" \
   || { echo "run_tests: dead code (vulture): remove it, or list a name only a library uses in scripts/dead_code_allowlist.py" >&2; exit 1; }
-python -m pytest test -ra "$@"
+python -m pytest test -ra --durations=25 "$@"
 status=$?
 if [ "$status" -eq 5 ]; then
   echo "run_tests: pytest collected no tests" >&2

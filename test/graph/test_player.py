@@ -18,6 +18,7 @@ from sensor_msgs.msg import Image, JointState
 
 PERIOD_NS = 5_000_000  # joint states at 200 Hz
 N = 200  # 1 s
+DEEP = 100_000  # keep-last depth that holds a looping run whole [messages] (the player's maximum)
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +34,9 @@ class Probe:
     The publish (source) time is stamped by DDS in the player when it publishes, so it measures
     the player's timing, not how fast this process happens to take the messages."""
 
-    def __init__(self, node):
+    def __init__(self, node, depth: int = 1000):
         self.node, self.got = node, {}
-        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for cls, topic, qos in ((JointState, "/hand/joint_states", reliable), (Image, "/camera/image_raw", reliable),
@@ -94,9 +95,13 @@ def test_start_offset_topic_filter_and_clock(sample_bag, launcher, rclpy_node):
 
 
 def test_loop_until_sigint(sample_bag, launcher, rclpy_node):
-    probe = Probe(rclpy_node)
+    # Keep-last queues deep enough for the whole run on both sides: the player loops on while this
+    # process's Python reader (one message per spin) falls behind on a loaded machine, and a reliable
+    # keep-last writer overwrites what a reader has not taken (seen: 14,926 played before the probe had
+    # 600, 23 in a row lost with the default 1,000). What the test checks is the looping, in order.
+    probe = Probe(rclpy_node, depth=DEEP)
     player = launcher.start("player", {"bag": str(sample_bag), "topics": ["/hand/joint_states"], "loop": True,
-                                       "rate": 10.0, "wait_for_subscribers_s": 20.0})
+                                       "rate": 2.0, "wait_for_subscribers_s": 20.0, "queue_depth": DEEP})
     probe.spin_until(lambda: len(probe.positions()) >= 3 * N, 60)
     player.popen.send_signal(signal.SIGINT)
     assert player.popen.wait(10) == 0, player.tail()
