@@ -20,6 +20,9 @@ from pbd_grasp.grasp_recognition import models
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.infra import plugins, safefile
 
+GOAL_ACCURACY = 0.97  # held-out accuracy over the ten grasp types
+GOAL_LATENCY_MS = 10.0  # p99 of segmenting the demonstration's last sample + classifying [ms]
+
 
 def add_arguments(parser) -> None:
     parser.add_argument("--test-demonstrators", type=_args.count(1, 10_000), default=10,
@@ -174,9 +177,12 @@ def run(args) -> dict:
     segments: list = []
     result = {"classifier": names[0], "held_out": _held_out(model, specs, variability, config, segments),
               "class_names": list(GRASP_NAMES),
-              "replay": _replay_invariance(model, specs[:: max(len(specs) // 20, 1)], variability, config),
-              "goal": {"accuracy": 0.97, "latency_ms": 10.0}}
+              "replay": _replay_invariance(model, specs[:: max(len(specs) // 20, 1)], variability, config)}
     result["accuracy"] = result["held_out"]["accuracy"]
+    result["latency_ms_p99"] = result["held_out"]["latency_ms_per_demonstration"]["p99"]
+    for key, goal, met in (("accuracy", GOAL_ACCURACY, result["accuracy"] >= GOAL_ACCURACY),
+                           ("latency_ms_p99", GOAL_LATENCY_MS, result["latency_ms_p99"] <= GOAL_LATENCY_MS)):
+        result[f"{key}_goal"], result[f"{key}_met"] = goal, met
     result["side_by_side"] = _side_by_side(names, model, segments)
     sweep = []
     for scale in [float(s) for s in args.scales.split(",") if s.strip()]:

@@ -81,7 +81,7 @@ def run(args) -> dict:
     from pbd_grasp.graph.client import private_client
     from pbd_grasp.graph.processes import Launcher
 
-    result: dict = {"goal_msg_per_s": GOAL_MSG_PER_S, "rate_hz": args.rate_hz, "image_hz": args.image_hz,
+    result: dict = {"rate_hz": args.rate_hz, "image_hz": args.image_hz,
                     "seconds": args.seconds, "steps": []}
     with tempfile.TemporaryDirectory(prefix="bench_record_") as tmp, Launcher(Path(tmp) / "logs") as launcher:
         client, launcher.env = private_client("bench_record", launcher, ("recorder", "bench_traffic"), args.domain_id)
@@ -95,7 +95,8 @@ def run(args) -> dict:
     result["first_drop_at_msg_per_s"] = next((s["offered_msg_per_s"] for s in result["steps"] if s["drops"]), None)
     # nominal: topics x rate, what the step sends by design (its count runs a few ticks short of
     # rate x seconds, the loop's last catch-up included or not)
-    result["goal_met"] = any(s["nominal_msg_per_s"] >= GOAL_MSG_PER_S for s in clean)
+    result["sustained_msg_per_s_goal"] = GOAL_MSG_PER_S
+    result["sustained_msg_per_s_met"] = any(s["nominal_msg_per_s"] >= GOAL_MSG_PER_S for s in clean)
     return result
 
 

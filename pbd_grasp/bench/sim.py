@@ -74,7 +74,7 @@ def _grasp(sim: HandSimulator, controller: LawRunner, steps: int) -> tuple[float
 
 
 def run(args) -> dict:
-    result = {"goal_steps_per_s": GOAL_STEPS_PER_S, "variant": args.variant, "repeats": args.repeats,
+    result = {"variant": args.variant, "repeats": args.repeats,
               "load_avg_1min_start": round(os.getloadavg()[0], 2)}
     controller = make_controller(DEFAULT_LAW, configured_law(DEFAULT_LAW))
     rates, closes = [], []
@@ -106,6 +106,7 @@ def run(args) -> dict:
         result[f"{target}_kinematic_closes_per_s"] = round(closes[-1], 1)
     result["steps_per_s"] = round(min(rates))
     result["kinematic_closes_per_s"] = round(min(closes), 1)
-    result["meets_goal"] = result["steps_per_s"] >= GOAL_STEPS_PER_S
+    result["steps_per_s_goal"] = GOAL_STEPS_PER_S
+    result["steps_per_s_met"] = result["steps_per_s"] >= GOAL_STEPS_PER_S
     result["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
     return result

@@ -1,11 +1,17 @@
 """`pbd-grasp bench <what> --json`: run one benchmark module of `pbd_grasp.bench` and print its JSON.
 
 A benchmark module defines `add_arguments(parser)` and `run(args) -> dict`; its docstring's first
-line is the help text.
+line is the help text. Each goal is a key of the result with `<key>_goal` and `<key>_met` beside it;
+every result gets a `host` block (the command, CPU, cores, UTC date, 1-min load average at start and
+end) so that `pbd-grasp bench report` can put it in docs/BENCHMARKS.md's table.
 """
 from __future__ import annotations
 
 import json
+import os
+import platform
+import sys
+import time
 
 import pbd_grasp.bench as bench_package
 from pbd_grasp.cli import package_modules
@@ -24,7 +30,27 @@ def register(subparsers) -> None:
     parser.set_defaults(func=lambda args: parser.print_help() or 2)
 
 
+def host(what: str) -> dict:
+    """What the figures were measured on: the command as typed (without --json), CPU model, cores, UTC date."""
+    cpu = next((line.split(":", 1)[1].strip() for line in _read("/proc/cpuinfo").splitlines()
+                if line.startswith("model name")), platform.processor() or platform.machine())
+    command = " ".join(["pbd-grasp", *(a for a in sys.argv[1:] if a != "--json")]) or f"pbd-grasp bench {what}"
+    return {"bench": what, "command": command, "cpu": cpu, "cores": os.cpu_count(),
+            "date": time.strftime("%Y-%m-%d", time.gmtime()), "load_1min_start": round(os.getloadavg()[0], 2)}
+
+
+def _read(path: str) -> str:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return f.read()
+    except OSError:
+        return ""
+
+
 def run(args) -> int:
+    measured_on = host(args.what)
     result = args.bench_module.run(args)
+    if getattr(args.bench_module, "MEASURES", True):  # `bench report` reads figures, measures none
+        result["host"] = dict(measured_on, load_1min_end=round(os.getloadavg()[0], 2))
     print(json.dumps(result, indent=None if args.json else 2, sort_keys=True))
     return 0
