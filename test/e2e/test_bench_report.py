@@ -39,7 +39,7 @@ def test_a_run_replaces_its_own_rows_and_keeps_the_others(tmp_path):
     rows = _rows(page)
     sim = [r for r in rows if r[0] == "sim"]
     assert len(sim) == 1, "a second run of a benchmark replaces its row, it does not add one"
-    benchmark, key, goal, figure, met, command, host, date, load = sim[0]
+    _, key, goal, figure, met, command, host, date, _ = sim[0]
     assert (key, goal, figure) == ("`steps_per_s`", str(second["steps_per_s_goal"]), str(second["steps_per_s"]))
     assert met == ("yes" if second["steps_per_s_met"] else "no")
     assert command == "`pbd-grasp bench sim --steps 300 --repeats 1 --closes 2`" != f"`{first['host']['command']}`"
