@@ -57,12 +57,17 @@ def test_the_tutorial_runs_as_written(page, tmp_path, ros_env):
     try:
         for number, (language, code) in enumerate(blocks(page), 1):
             command = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]
-            block = subprocess.Popen(command, cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True, start_new_session=True)
-            groups.append(block.pid)
-            out, err = block.communicate(timeout=BLOCK_TIMEOUT_S)
+            # output into files, not pipes: a process the block left in the background keeps a pipe open,
+            # and a block that failed early would then be waited for until the timeout
+            out, err = tmp_path / f"block{number}.out", tmp_path / f"block{number}.err"
+            with out.open("w") as stdout, err.open("w") as stderr:
+                block = subprocess.Popen(command, cwd=work, env=env, stdout=stdout, stderr=stderr,
+                                         start_new_session=True)
+                groups.append(block.pid)
+                block.wait(timeout=BLOCK_TIMEOUT_S)
             assert block.returncode == 0, (f"{page.name}, block {number} exited {block.returncode}:\n{code}\n"
-                                           f"--- stdout ---\n{out[-3000:]}\n--- stderr ---\n{err[-3000:]}")
+                                           f"--- stdout ---\n{out.read_text()[-3000:]}\n"
+                                           f"--- stderr ---\n{err.read_text()[-3000:]}")
     finally:
         for group in groups:  # the block's session: its background processes too
             stop_group(group)
