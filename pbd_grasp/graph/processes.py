@@ -2,9 +2,11 @@
 
 Plain Python (no rclpy). Each process runs `<executable> --ros-args --params-file config/<node>.yaml
 -p k:=v`, its output goes to `<log_dir>/<name>.log`, and it is stopped with SIGINT, then SIGTERM, then
-SIGKILL. `ProcessWatch` notices a node that exited or was stopped (SIGSTOP); `private_domain` gives
-node processes a ROS domain of their own on this machine, `shared_domain` one that other hosts can join
-(the cell split over hosts: `CELL_NODES`, the `SIDES`, `expand_nodes`).
+SIGKILL; when one of them ended by a signal (SIGKILL: no chance to clean up), the shared-memory files
+it left in /dev/shm are removed with Fast DDS's own `fastdds shm clean`. `ProcessWatch` notices a node
+that exited or was stopped (SIGSTOP); `private_domain` gives node processes a ROS domain of their own
+on this machine, `shared_domain` one that other hosts can join (the cell split over hosts:
+`CELL_NODES`, the `SIDES`, `expand_nodes`).
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import random
 import shutil
 import signal
 import subprocess
+import sys
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -206,17 +209,36 @@ class Launcher:
         return process.popen.poll()
 
     def stop_all(self, timeout_s: float = 5.0) -> dict[str, int | None]:
-        """Stop every process (all get SIGINT at once, then each is waited for)."""
+        """Stop every process (all get SIGINT at once, then each is waited for); if any ended by a
+        signal, remove the shared-memory files it could not (`clean_shared_memory`)."""
         for process in self.processes:
             if process.alive:
                 _signal(process, signal.SIGINT)
-        return {process.name: self.stop(process, timeout_s, interrupted=True) for process in self.processes}
+        codes = {process.name: self.stop(process, timeout_s, interrupted=True) for process in self.processes}
+        if any(code is not None and code < 0 for code in codes.values()):
+            clean_shared_memory()
+        return codes
 
     def __enter__(self) -> Launcher:
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+def clean_shared_memory(timeout_s: float = 10.0) -> str:
+    """Remove the /dev/shm segments and ports of Fast DDS participants whose process is gone (Fast DDS
+    finds them by their locks: `fastdds shm clean`; the files of live processes stay). Returns the
+    tool's report, '' when the tool is not installed here (another RMW) or did not answer in time."""
+    script = Path(sys.prefix) / "tools" / "fastdds" / "fastdds.py"  # the fastdds wheel's tool in this venv
+    command = [sys.executable, str(script)] if script.is_file() else [shutil.which("fastdds") or ""]
+    if not command[0]:
+        return ""
+    try:
+        done = subprocess.run([*command, "shm", "clean"], capture_output=True, text=True, timeout=timeout_s)
+    except (OSError, subprocess.TimeoutExpired):
+        return ""
+    return done.stdout.strip()
 
 
 def _signal(process: NodeProcess, sig: int) -> bool:
