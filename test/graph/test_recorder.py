@@ -105,7 +105,9 @@ def test_a_recorder_started_before_a_grasp_records_the_whole_episode(tmp_path, l
     bag = tmp_path / "bag"
     recorder = launcher.start("recorder", {"output": str(bag), "exclude_regex": "/rosout|/parameter_events",
                                            "polling_interval_s": 1.0})
-    grasp = subprocess.Popen(["pbd-grasp", "grasp", "--domain-id", str(ros_env["domain_id"]), "--json"],
+    logs = tmp_path / "grasp_logs"
+    grasp = subprocess.Popen(["pbd-grasp", "grasp", "--domain-id", str(ros_env["domain_id"]), "--logs", str(logs),
+                              "--json"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         stdout, stderr = grasp.communicate(timeout=300)
@@ -114,7 +116,7 @@ def test_a_recorder_started_before_a_grasp_records_the_whole_episode(tmp_path, l
             grasp.terminate()
             grasp.communicate(timeout=30)
     assert grasp.returncode == 0, stdout + stderr
-    logs = Path(json.loads(stdout)["logs"])
+    assert json.loads(stdout)["logs"] == str(logs)
     os.killpg(recorder.popen.pid, signal.SIGTERM)
     assert recorder.popen.wait(15) == 0, recorder.tail()
     published = {}
