@@ -114,7 +114,7 @@ def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure
     controller = next(pid for pid, cmd in children(robot.pid).items() if program(cmd) == "hybrid_controller")
     assert namespace_of(controller) == b.ns
     sent = a.counter("tx_packets")
-    grasp = start(a, "grasp", *GRASP, "--remote", "hybrid_controller")
+    grasp = start(a, "grasp", *GRASP, "--remote", "hybrid_controller", "--logs", str(tmp_path / "a_logs"))
     out, _ = grasp.communicate(timeout=240)
     err = (tmp_path / "grasp.err").read_text()
     assert grasp.returncode == 0, err[-3000:]
@@ -128,6 +128,7 @@ def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure
     assert a.counter("tx_packets") - sent >= 5000 and a.counter("rx_packets") >= 5000
     assert "hybrid_controller not started here" in err and "--remote is now --external" in err
     logs = Path(result["logs"])
+    assert logs == tmp_path / "a_logs"
     assert (logs / "hand_sim.log").is_file() and not (logs / "hybrid_controller.log").exists()
     print(f"lockstep over the veth: {5000 / result['wall_time_s']:.0f} steps/s, {result['tick_timeouts']} tick "
           f"timeouts, load {os.getloadavg()[0]:.1f}")
