@@ -3,7 +3,7 @@
 <package format="3">
   <name>pbd_grasp_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of the pbd_grasp Programming-by-Demonstration grasping cell.</description>
+  <description>Messages, services and actions of the pbd_grasp Programming-by-Demonstration grasping cell.</description>
   <maintainer email="pbd-grasp@example.org">pbd_grasp developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +13,7 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>builtin_interfaces</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

@@ -60,6 +60,10 @@ DISCARDED_TABLE = "discarded_table"
 DISCARDED_REACH = "discarded_reach"
 OUTCOMES = (FORCE_CLOSURE, FAILED, SIMULATION_ERROR, DISCARDED_TABLE, DISCARDED_REACH)
 DISCARDS = (DISCARDED_TABLE, DISCARDED_REACH)
+# An episode on the graph can also end because a client canceled its goal (never in a sweep, so never
+# in the experience database, whose outcome column keeps OUTCOMES).
+CANCELED = "canceled"
+EPISODE_OUTCOMES = OUTCOMES + (CANCELED,)
 # What placing the hand on an approach returns when it is not discarded.
 PLACED = "placed"
 

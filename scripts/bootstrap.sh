@@ -61,7 +61,7 @@ fi
 # 4. colcon build of msg_defs/ (pbd_grasp_msgs) and pbd_grasp into install/.
 command -v cmake >/dev/null || fail "cmake not found (apt-get install cmake g++)"
 command -v c++ >/dev/null || fail "no C++ compiler found (apt-get install g++)"
-src=$(digest requirements.txt setup.py setup.cfg package.xml msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/msg/* msg_defs/srv/*)
+src=$(digest requirements.txt setup.py setup.cfg package.xml msg_defs/CMakeLists.txt msg_defs/package.xml msg_defs/msg/* msg_defs/srv/* msg_defs/action/*)
 if ! fresh colcon "$src" || [ ! -f install/setup.sh ]; then
   log "building msg_defs/ and pbd_grasp with colcon"
   mkdir -p "$ROOT/log"

@@ -4,6 +4,7 @@ string FAILED=failed
 string SIMULATION_ERROR=simulation_error
 string DISCARDED_TABLE=discarded_table
 string DISCARDED_REACH=discarded_reach
+string CANCELED=canceled                 # the client canceled the goal (ExecuteGrasp action)
 std_msgs/Header header
 string plan_id
 string object_name

@@ -17,6 +17,9 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from pbd_grasp.parameters import DOUBLE, INTEGER, Parameter, ParameterError, Schema
 from pbd_grasp.ros import rcl
 
+# Parameters every rclpy node declares itself (`ros2 param set <node> use_sim_time true` must work).
+RCLPY_PARAMETERS = ("use_sim_time",)
+
 
 def descriptor(p: Parameter) -> ParameterDescriptor:
     """The ParameterDescriptor of one schema parameter (type from its default)."""
@@ -57,6 +60,8 @@ def declare(node, schema: Schema, apply: Callable[[str, object], None] | None = 
         proposed = dict(values)
         try:
             for change in changes:
+                if change.name in RCLPY_PARAMETERS:
+                    continue  # rclpy's own (it checks and applies it)
                 if change.name not in schema.parameters:
                     return SetParametersResult(successful=False, reason=f"no parameter '{change.name}'")
                 proposed[change.name] = schema[change.name].check(change.value)
@@ -68,6 +73,8 @@ def declare(node, schema: Schema, apply: Callable[[str, object], None] | None = 
 
     def post_set(changes) -> None:
         for change in changes:
+            if change.name in RCLPY_PARAMETERS:
+                continue
             values[change.name] = schema[change.name].check(change.value)
             if apply is not None:
                 apply(change.name, values[change.name])

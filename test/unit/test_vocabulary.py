@@ -8,7 +8,7 @@ from pbd_grasp_msgs.msg import GraspResult
 from pbd_grasp import vocabulary as v
 
 PACKAGE = Path(__file__).resolve().parents[2] / "pbd_grasp"
-NAMES = set(v.OUTCOMES) | set(v.CONTROLLER_PHASES) | {v.PLACED} | set(v.JOINT_NAMES[1:]) | set(v.PAD_NAMES)
+NAMES = set(v.EPISODE_OUTCOMES) | set(v.CONTROLLER_PHASES) | {v.PLACED} | set(v.JOINT_NAMES[1:]) | set(v.PAD_NAMES)
 
 
 def literals(path: Path) -> list[tuple[int, str]]:
@@ -36,7 +36,7 @@ def test_no_module_but_the_vocabulary_spells_its_names():
 
 
 def test_the_messages_outcome_constants_are_the_vocabularys():
-    assert [getattr(GraspResult, name.upper()) for name in v.OUTCOMES] == list(v.OUTCOMES)
+    assert [getattr(GraspResult, name.upper()) for name in v.EPISODE_OUTCOMES] == list(v.EPISODE_OUTCOMES)
 
 
 def test_time_stamps_convert_both_ways():
