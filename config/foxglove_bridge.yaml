@@ -1,6 +1,6 @@
 # Foxglove WebSocket bridge (node `foxglove_bridge`, pbd_grasp.nodes.foxglove_bridge): every topic of the
 # graph for the Foxglove app (Open connection -> Foxglove WebSocket -> ws://localhost:8765).
-foxglove_bridge:
+/**/foxglove_bridge:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     host: 127.0.0.1        # listen address ('0.0.0.0': reachable from other machines)
     port: 8765             # the Foxglove app's default; 0 = any free port (logged)

@@ -1,5 +1,5 @@
 # Simulated data glove + wrist tracker (node `glove`, pbd_grasp.glove). Sources: docs/glove.md.
-glove:
+/**/glove:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     rate_hz: 100.0            # CyberGlove and magnetic trackers stream at ~100 Hz
     frame_id: "table"         # tracker poses are in the table frame (origin table centre, z up)

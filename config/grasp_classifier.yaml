@@ -1,5 +1,5 @@
 # Grasp recognition (node `grasp_classifier`, pbd_grasp.grasp_recognition): segmentation and the model.
-grasp_classifier:
+/**/grasp_classifier:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     # Trained model (.npz). Empty = the package's models/grasp_classifier/model.npz, written by
     # `pbd-grasp train-grasps`.

@@ -1,6 +1,6 @@
 # Human-to-Barrett grasp mapping (node `grasp_mapper`, pbd_grasp.planning.mapping). The table itself is
 # config/grasp_mapping.yaml.
-grasp_mapper:
+/**/grasp_mapper:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     mapping_file: ""            # empty = the package's config/grasp_mapping.yaml
     use_experience: true        # approach from the grasp-experience database when it has one

@@ -1,5 +1,5 @@
 # MuJoCo cell simulator (node `hand_sim`, pbd_grasp.sim.HandSimulator; models/README.md).
-hand_sim:
+/**/hand_sim:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     realtime: false          # true: pace the 1 kHz steps to the wall clock (catching up after stalls)
     start_timeout_s: 10.0    # no effort command for tick 0 this long after execute_grasp -> failed [s]

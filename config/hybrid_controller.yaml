@@ -1,6 +1,6 @@
 # Hybrid force/position grasp controller (node `hybrid_controller`, pbd_grasp.control; paper sect. 3).
 # q = (spread, f1, f2, f3 proximal) [rad]; x = T q; e per eq. (2); f = D e; torques F = T^T f.
-hybrid_controller:
+/**/hybrid_controller:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     # T of eq. (1), row-major: x = (spread, total closure, centering, stability).
     transform: [1.0, 0.0, 0.0, 0.0,

@@ -1,7 +1,7 @@
 # Object recognition and (x, y, phi) pose from the table camera with receptive-field co-occurrence
 # histograms (node `object_recognizer`, pbd_grasp.vision; paper section 2). The RFCH parameters the
 # model was trained with are stored in the model file; config/rfch_training.yaml trains it.
-object_recognizer:
+/**/object_recognizer:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     model_file: models/vision/rfch_model.npz  # trained by `pbd-grasp train-vision` (below the share folder)
     # Which-moved: an object moved if its position changed by this much [m] or rotation [deg].

@@ -1,7 +1,7 @@
 # Node `player` (pbd_grasp/nodes/player.py): plays a bag folder (or .mcap file) like `ros2 bag play`.
 # Topic selection as for the recorder: listed in `topics` or matching `include_regex` (neither set:
 # all topics), never those matching `exclude_regex`.
-player:
+/**/player:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     bag: ""                     # bag folder or .mcap file to play (required)
     rate: 1.0                   # playback speed factor (ros2 bag play --rate)

@@ -1,7 +1,7 @@
 # Node `recorder` (pbd_grasp/nodes/recorder.py): records topics into a rosbag2 MCAP bag folder.
 # Topic selection as `ros2 bag record [topics] -e REGEX -x REGEX`: a topic is recorded if it is listed
 # in `topics` or matches `include_regex`; with neither set every topic is; `exclude_regex` wins.
-recorder:
+/**/recorder:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     output: ""              # bag folder to create (must not exist); "" = rosbag2_YYYY_MM_DD-HH_MM_SS here
     topics: [""]            # exact topic names; [""] = none listed (a parameter file cannot hold [])

@@ -40,6 +40,9 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    parser.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                        help="ROS namespace of the whole cell (default /): cells in different namespaces share a "
+                             "ROS_DOMAIN_ID; the bag holds this namespace's topics")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -63,7 +66,7 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, remote=args.remote)
+                       bridge=args.bridge, remote=args.remote, namespace=args.namespace)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped
@@ -73,7 +76,7 @@ def run(args) -> int:
         return 2
     from pbd_grasp.viz.demo_outputs import write_outputs
 
-    outputs = write_outputs(Path(report.bag), out, report.plan_id)
+    outputs = write_outputs(Path(report.bag), out, report.plan_id, args.namespace)
     summary = asdict(report) | {"success": report.success, "outputs": outputs}
     if args.json:
         print(json.dumps(summary, sort_keys=True))

@@ -59,6 +59,8 @@ def register(subparsers) -> None:
     p.add_argument("--remote", nargs="+", choices=SIDES["robot"] + ("robot",), default=(), metavar="NODE",
                    help="hand_sim and/or hybrid_controller run on another host (`pbd-grasp nodes NODE` there, same "
                         "ROS_DOMAIN_ID): wait for them instead of starting them; discovery as the environment says")
+    p.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                   help="ROS namespace of hand_sim and hybrid_controller (default /)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -103,7 +105,8 @@ def run(args) -> int:
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
-                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote)
+                      domain_id=args.domain_id, progress=say, bag=args.bag, remote=args.remote,
+                      namespace=args.namespace)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3

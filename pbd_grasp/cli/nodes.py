@@ -24,6 +24,8 @@ def register(subparsers) -> None:
                    help=f"node or side: {', '.join(CELL_NODES + tuple(SIDES))}")
     p.add_argument("--domain-id", type=_args.domain_id, help="ROS_DOMAIN_ID (default: the environment's, else 0)")
     p.add_argument("--logs", type=_args.out_dir, default=Path("out/nodes"), help="folder for the node logs")
+    p.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                   help="ROS namespace of the nodes (default /; the commander and `demo --namespace` use the same)")
     p.set_defaults(func=run)
 
 
@@ -33,7 +35,7 @@ def run(args) -> int:
 
     try:
         serve(expand_nodes(args.nodes), args.logs, args.domain_id,
-              progress=lambda line: print(line, file=sys.stderr, flush=True))
+              progress=lambda line: print(line, file=sys.stderr, flush=True), namespace=args.namespace)
     except NodeDied as exc:
         print(f"pbd-grasp nodes: {exc}", file=sys.stderr)
         return 3

@@ -26,6 +26,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from pbd_grasp.graph.processes import ProcessWatch, private_domain, shared_domain
+from pbd_grasp.infra.argtypes import ros_namespace
 from pbd_grasp.robot import limits
 
 POLL_S = 0.1  # longest single spin; a dead node is noticed within this [s]
@@ -51,13 +52,18 @@ class GraphClient:
         name: the node's name (made unique with the process id).
         domain_id: ROS_DOMAIN_ID of the context (None: the environment's).
         watch: node processes to watch while waiting (None: none).
+        namespace: the cell's namespace: relative names resolve under it, and the cell checks
+            (refuse_other_cell, refuse_twins) look at the nodes in it only. ValueError naming an
+            invalid one.
     """
 
-    def __init__(self, name: str, domain_id: int | None = None, watch: ProcessWatch | None = None) -> None:
+    def __init__(self, name: str, domain_id: int | None = None, watch: ProcessWatch | None = None,
+                 namespace: str = "/") -> None:
         self.watch = watch
+        self.namespace = ros_namespace(namespace)
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(f"{name}_{os.getpid()}", context=self.context)
+        self.node = rclpy.create_node(f"{name}_{os.getpid()}", namespace=self.namespace, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._clients: dict[str, object] = {}
@@ -136,7 +142,7 @@ class GraphClient:
         found: set[str] = set()
 
         def seen() -> bool:
-            found.update(n for n, _ in self.node.get_node_names_and_namespaces() if n in wanted)
+            found.update(n for n in self._node_names() if n in wanted)
             found.update(n for n in wanted if self._servers_named(n))
             return bool(found)
 
@@ -150,27 +156,39 @@ class GraphClient:
         """Raise CellRunning when a node of `names` runs twice on this client's domain: the check after
         this command's own nodes are up, for another cell that refuse_other_cell missed (discovery of a
         busy machine can take longer than its wait) or that started meanwhile."""
-        seen = [n for n, _ in self.node.get_node_names_and_namespaces()]
+        seen = self._node_names()
         twins = {n for n in set(names) if max(seen.count(n), self._servers_named(n)) > 1}
         if twins:
             raise self._cell_running(twins, "running twice")
 
+    def in_namespace(self, name: str) -> bool:
+        """Whether a topic or service name lies in this client's namespace (every name does in "/")."""
+        return self.namespace == "/" or name.startswith(self.namespace + "/")
+
+    def ours(self, endpoint, node_name: str) -> bool:
+        """Whether an endpoint (TopicEndpointInfo) belongs to node `node_name` of this namespace."""
+        return endpoint.node_name == node_name and endpoint.node_namespace == self.namespace
+
+    def _node_names(self) -> list[str]:
+        """The names of the nodes on the graph in this client's namespace (repeated when twice)."""
+        return [n for n, ns in self.node.get_node_names_and_namespaces() if ns == self.namespace]
+
     def _servers_named(self, name: str) -> int:
-        """How many nodes `name` serve their parameters (/<name>/get_parameters): a second count of the
-        nodes of that name, through the middleware's endpoint discovery rather than the node-name graph
-        (which missed a running hand_sim once while its endpoints were matched)."""
-        return self.node.count_services(f"/{name}/get_parameters")
+        """How many nodes `name` in this namespace serve their parameters (<ns>/<name>/get_parameters):
+        a second count of the nodes of that name, through the middleware's endpoint discovery rather
+        than the node-name graph (which missed a running hand_sim once while its endpoints were matched)."""
+        return self.node.count_services(self.node.resolve_service_name(f"{name}/get_parameters"))
 
     def _cell_running(self, names: set[str], how: str) -> CellRunning:
-        return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}: node(s) "
-                           f"{', '.join(sorted(names))} {how}; stop it or use another ROS_DOMAIN_ID")
+        where = "" if self.namespace == "/" else f" in namespace {self.namespace}"
+        return CellRunning(f"another cell runs on ROS_DOMAIN_ID={self.context.get_domain_id()}{where}: node(s) "
+                           f"{', '.join(sorted(names))} {how}; stop it or use another ROS_DOMAIN_ID or --namespace")
 
     def wait_for_nodes(self, names: Iterable[str], timeout_s: float) -> None:
         """Until a node of every name is on the graph (on this host or another); GraphTimeout naming the
         missing ones."""
         wanted = set(names)
-        self._discover(lambda: wanted - {n for n, _ in self.node.get_node_names_and_namespaces()}, "nodes",
-                       timeout_s)
+        self._discover(lambda: wanted - set(self._node_names()), "nodes", timeout_s)
 
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float) -> None:
         """Until every topic has a publisher; GraphTimeout naming the missing ones."""
@@ -185,16 +203,17 @@ class GraphClient:
                        "services", timeout_s)
 
     def wait_for_subscriber(self, subscriber: str, exclude_regex: str, timeout_s: float) -> None:
-        """Until node `subscriber` subscribes to every topic now on the graph whose whole name does not
-        match `exclude_regex` (a scenario starts only once the recorder records everything: a message
-        sent before its subscription exists would be missing from the bag, as with `ros2 bag record`)."""
+        """Until node `subscriber` (of this namespace) subscribes to every topic of this namespace now on
+        the graph whose whole name does not match `exclude_regex` (a scenario starts only once the
+        recorder records everything: a message sent before its subscription exists would be missing
+        from the bag, as with `ros2 bag record`)."""
         skip = re.compile(exclude_regex) if exclude_regex else None
         node = self.node
 
         def missing():
             return {topic for topic, _ in node.get_topic_names_and_types()
-                    if not (skip and skip.fullmatch(topic))
-                    and not any(i.node_name == subscriber for i in node.get_subscriptions_info_by_topic(topic))}
+                    if self.in_namespace(topic) and not (skip and skip.fullmatch(topic))
+                    and not any(self.ours(i, subscriber) for i in node.get_subscriptions_info_by_topic(topic))}
 
         self._discover(missing, f"subscriptions of '{subscriber}' to", timeout_s)
 
@@ -208,8 +227,8 @@ class GraphClient:
         node = self.node
 
         def missing() -> dict[str, set[str]]:
-            names = {n for n in node.get_node_names() if n in RECORDER_NODES}
-            return {name: {t for t in wanted if not any(i.node_name == name
+            names = {n for n in self._node_names() if n in RECORDER_NODES}
+            return {name: {t for t in wanted if not any(self.ours(i, name)
                                                        for i in node.get_subscriptions_info_by_topic(t))}
                     for name in names}
 
@@ -241,13 +260,13 @@ class GraphClient:
 
 
 def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None,
-                   tries: int = 5) -> tuple[GraphClient, dict[str, str]]:
-    """A GraphClient (watching `launcher`) and the environment for node processes in a ROS domain of
-    their own: `domain_id`, or a random private one (pbd_grasp.graph.processes.private_domain) where no
+                   tries: int = 5, namespace: str = "/") -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`, in `namespace`) and the environment for node processes in a
+    ROS domain of their own: `domain_id`, or a random private one (pbd_grasp.graph.processes.private_domain) where no
     node of `nodes` runs yet, tried up to `tries` times. Raises CellRunning when none was free."""
     for _ in range(1 if domain_id is not None else tries):
         domain, env = private_domain(domain_id)
-        client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+        client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher), namespace=namespace)
         try:
             client.refuse_other_cell(nodes)
             return client, env
@@ -258,13 +277,13 @@ def private_client(name: str, launcher, nodes: Iterable[str], domain_id: int | N
     raise CellRunning(f"no free private ROS domain after {tries} tries (every one had one of {sorted(nodes)})")
 
 
-def shared_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None
-                  ) -> tuple[GraphClient, dict[str, str]]:
-    """A GraphClient (watching `launcher`) and the environment for node processes that talk to nodes on
-    other hosts (pbd_grasp.graph.processes.shared_domain: `domain_id` or ROS_DOMAIN_ID, the environment's
-    discovery). Raises CellRunning when a node of `nodes` already runs there."""
+def shared_client(name: str, launcher, nodes: Iterable[str], domain_id: int | None = None,
+                  namespace: str = "/") -> tuple[GraphClient, dict[str, str]]:
+    """A GraphClient (watching `launcher`, in `namespace`) and the environment for node processes that
+    talk to nodes on other hosts (pbd_grasp.graph.processes.shared_domain: `domain_id` or ROS_DOMAIN_ID,
+    the environment's discovery). Raises CellRunning when a node of `nodes` already runs there."""
     domain, env = shared_domain(domain_id)
-    client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher))
+    client = GraphClient(name, domain_id=domain, watch=ProcessWatch(launcher), namespace=namespace)
     try:
         client.refuse_other_cell(nodes)
     except BaseException:

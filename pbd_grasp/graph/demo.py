@@ -10,6 +10,7 @@ named with its last log lines (pbd_grasp.graph.client).
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import sys
 import time
@@ -18,24 +19,29 @@ from pathlib import Path
 from typing import Callable
 
 import yaml
-from pbd_grasp_msgs.msg import DemonstrationEvent, DemoPhase, GraspPlan, GraspResult, HumanGrasp, ObjectDetectionArray
-from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, ResetScene, StartDemonstration
+from pbd_grasp_msgs.msg import DemoPhase
 
-from pbd_grasp.graph.client import RECORDER_NODES, CellRunning, GraphClient
+from pbd_grasp.graph.client import CellRunning, GraphClient
+from pbd_grasp.graph.commander import Commander
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
-from pbd_grasp.ros.messages import table_pose_msg
-from pbd_grasp.ros.qos import EVENTS, LATCHED
 from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns
 
 NODES = CELL_NODES  # started in this order: the recorder first, so that it sees every topic from its first message
-SERVICES = ("/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/execute_grasp",
-            "/glove/start_demonstration")
 BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
 UNRECORDED_TOPICS = rf"/rosout|/parameter_events|{VIEWER_TOPICS}"
+
+
+def recorder_namespace_params(namespace: str) -> dict:
+    """The recorder parameters of a cell in `namespace`: its own topics only, never its viewer
+    mirrors (nothing more than the defaults in "/")."""
+    if namespace == "/":
+        return {}
+    ns = re.escape(namespace)
+    return {"include_regex": f"{ns}/.*", "exclude_regex": f"{ns}{VIEWER_TOPICS}"}
 
 
 @dataclass
@@ -54,6 +60,7 @@ class DemoOptions:
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
     # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
     remote: tuple[str, ...] = ()
+    namespace: str = "/"  # the cell's ROS namespace (--namespace)
 
 
 @dataclass
@@ -99,59 +106,12 @@ def _pose_tuple(pose) -> tuple[float, float, float]:
     return (round(pose.x, 4), round(pose.y, 4), round(pose.phi, 4))
 
 
-class Cell:
-    """The running graph seen from the orchestrator: a GraphClient with the demo's inboxes."""
-
-    def __init__(self, launcher: Launcher):
-        self.client = GraphClient("pbd_demo", watch=ProcessWatch(launcher))
-        self.progress: Callable[[str], None] = print
-        self.inbox = {key: self.client.collect(msg_type, topic, qos) for key, msg_type, topic, qos in (
-            ("human", HumanGrasp, "/grasp/human", EVENTS),
-            ("event", DemonstrationEvent, "/demo/event", EVENTS),
-            ("plan", GraspPlan, "/grasp/plan", LATCHED),
-            ("result", GraspResult, "/grasp/result", EVENTS),
-            ("detections", ObjectDetectionArray, "/objects/detections", LATCHED))}
-        self.phase = self.client.node.create_publisher(DemoPhase, "/demo/phase", EVENTS)
-
-    def close(self) -> None:
-        self.client.close()
-
-    def call(self, srv_type, service: str, request, timeout_s: float):
-        return self.client.call(srv_type, service, request, timeout_s)
-
-    def wait_for_phase_readers(self, timeout_s: float) -> None:
-        """Until object_recognizer subscribes to /demo/phase and this publisher has matched at least
-        the cell's readers of it (object_recognizer, recorders; other readers, possibly of an
-        incompatible QoS, do not count): a phase published before is lost (volatile). Its services
-        are up before that (it loads its model in between): seen in CI, 'scene before: nothing
-        within 15 s' after a 2.5-s graph-up, the recorder alone having the phase."""
-        node = self.client.node
-
-        def matched() -> bool:
-            cells = [r for r in node.get_subscriptions_info_by_topic("/demo/phase")
-                     if r.node_name == "object_recognizer" or r.node_name in RECORDER_NODES]
-            return any(r.node_name == "object_recognizer" for r in cells) and \
-                self.phase.get_subscription_count() >= len(cells)
-
-        self.client.spin_until(matched, timeout_s, "object_recognizer's subscription to /demo/phase")
-
-    def publish_phase(self, phase: str) -> None:
-        """Announce that the scene has reached `phase` now (images stamped from now on show it)."""
-        msg = DemoPhase(phase=phase)
-        msg.header.stamp = self.client.node.get_clock().now().to_msg()
-        self.phase.publish(msg)
-
-    def wait_new(self, key: str, since: int, timeout_s: float, waiting_for: str, step: str, accept=lambda m: True):
-        """The first message on inbox[key] after index `since` that `accept` takes."""
-        return self.client.wait_new(self.inbox[key], since, timeout_s, f"{step}: node '{waiting_for}'", accept)
+def _table_pose(pose: dict) -> TablePose:
+    """The TablePose of a config/demo.yaml pose {x, y, phi}."""
+    return TablePose(float(pose["x"]), float(pose["y"]), float(pose.get("phi", 0.0)))
 
 
-def _table_pose(pose: dict):
-    """A pbd_grasp_msgs/TablePose of a config/demo.yaml pose {x, y, phi}."""
-    return table_pose_msg(TablePose(float(pose["x"]), float(pose["y"]), float(pose.get("phi", 0.0))))
-
-
-def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
+def teach(cell: Commander, config: dict, opts: DemoOptions, report: DemoReport):
     """The teacher's part on a running graph: scene, demonstration, which object moved, which grasp.
 
     Fills `report`; returns the DemonstrationEvent.
@@ -166,40 +126,25 @@ def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
     move_to = config["move_to"].get(target, config["move_to"]["default"])
 
     t = time.monotonic()
-    reset = ResetScene.Request(object_names=list(objects), poses=[_table_pose(p) for p in objects.values()],
-                               variant=opts.variant or scene["variant"], target=target)
-    answer = cell.call(ResetScene, "/hand_sim/reset_scene", reset, timeouts["recognition"])
-    if not answer.success:
-        raise RuntimeError(f"hand_sim refused the scene: {answer.message}")
-    since = len(cell.inbox["detections"])
-    cell.publish_phase(DemoPhase.BEFORE)
-    before = cell.wait_new("detections", since, timeouts["recognition"], "object_recognizer", "scene before")
+    cell.reset_scene({name: _table_pose(p) for name, p in objects.items()}, opts.variant or scene["variant"], target,
+                     timeouts["recognition"])
+    before = cell.show_scene(DemoPhase.BEFORE, timeouts["recognition"])
     report.timed("scene_before", t)
     say(f"[2/6] scene before: {', '.join(sorted(d.name for d in before.detections))}")
 
     t = time.monotonic()
-    start = StartDemonstration.Request(
-        grasp_type=report.grasp_type, object_name=target, from_pose=_table_pose(objects[target]),
-        to_pose=_table_pose(move_to), demonstrator=int(opts.demonstrator), seed=int(opts.seed))
-    since_human = len(cell.inbox["human"])
-    answer = cell.call(StartDemonstration, "/glove/start_demonstration", start, timeouts["recognition"])
-    if not answer.accepted:
-        raise RuntimeError(f"glove refused the demonstration: {answer.message}")
-    say(f"[3/6] teacher moves the {target} with a {report.grasp_type} grasp ({answer.duration:.1f} s)")
-    human = cell.wait_new("human", since_human, answer.duration + timeouts["demonstration_margin"],
-                          "grasp_classifier", "grasp recognition")
+    human = cell.demonstrate(
+        report.grasp_type, target, _table_pose(objects[target]), _table_pose(move_to), opts.demonstrator, opts.seed,
+        timeouts["demonstration_margin"],
+        started=lambda answer: say(f"[3/6] teacher moves the {target} with a {report.grasp_type} grasp "
+                                   f"({answer.duration:.1f} s)"))
     report.recognized_grasp, report.grasp_confidence = human.grasp_type, round(human.confidence, 3)
     report.timed("demonstration", t)
 
     t = time.monotonic()
-    moved = MoveObject.Request(object_name=target, pose=_table_pose(move_to))
-    answer = cell.call(MoveObject, "/hand_sim/move_object", moved, timeouts["recognition"])
-    if not answer.success:
-        raise RuntimeError(f"hand_sim could not move the {target}: {answer.message}")
+    cell.move_object(target, _table_pose(move_to), timeouts["recognition"])
     report.true_to_pose = _pose_tuple(_table_pose(move_to))
-    since_event = len(cell.inbox["event"])
-    cell.publish_phase(DemoPhase.AFTER)
-    event = cell.wait_new("event", since_event, timeouts["recognition"], "object_recognizer", "which object moved")
+    event = cell.show_scene(DemoPhase.AFTER, timeouts["recognition"])
     report.recognized_object = event.object_name
     report.from_pose, report.to_pose = _pose_tuple(event.from_pose), _pose_tuple(event.to_pose)
     report.timed("recognition", t)
@@ -208,14 +153,13 @@ def teach(cell: Cell, config: dict, opts: DemoOptions, report: DemoReport):
     return event
 
 
-def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
-    """The robot's part: the mapper's plan for `event`, executed by hand_sim + hybrid_controller."""
+def execute(cell: Commander, config: dict, event, report: DemoReport, say: Callable[[str], None] = print) -> None:
+    """The robot's part: the mapper's plan for `event`, executed by hand_sim + hybrid_controller (the
+    ExecuteGrasp action)."""
     timeouts = config["timeouts_s"]
-    say = cell.progress
 
     t = time.monotonic()
-    plan = cell.wait_new("plan", 0, timeouts["plan"], "grasp_mapper", "grasp plan",
-                         accept=lambda p: stamp_ns(p.header.stamp) >= stamp_ns(event.header.stamp))
+    plan = cell.wait_plan(stamp_ns(event.header.stamp), timeouts["plan"])
     report.barrett_grasp, report.approach_source, report.plan_id = (plan.barrett_grasp, plan.approach_source,
                                                                     plan.plan_id)
     report.timed("plan", t)
@@ -224,13 +168,7 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
         f"phi {math.degrees(a.phi):.0f} psi {math.degrees(a.psi):.0f} deg from {plan.approach_source}")
 
     t = time.monotonic()
-    since_result = len(cell.inbox["result"])
-    answer = cell.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan),
-                       timeouts["recognition"])
-    if not answer.accepted:
-        raise RuntimeError(f"hand_sim refused the plan: {answer.message}")
-    result = cell.wait_new("result", since_result, timeouts["grasp"], "hand_sim", "grasp execution",
-                           accept=lambda r: r.plan_id == plan.plan_id)
+    result = cell.start_grasp(plan, timeouts["recognition"]).result(timeouts["grasp"]).result
     report.timed("grasp", t)
     report.outcome, report.epsilon_l1, report.volume_l1 = result.outcome, result.epsilon_l1, result.volume_l1
     report.grasp_force_n, report.sim_time_s = round(result.grasp_force, 3), round(result.sim_time, 3)
@@ -242,7 +180,7 @@ def execute(cell: Cell, config: dict, event, report: DemoReport) -> None:
 def node_parameters(node: str, opts: DemoOptions, bag_dir: Path, snapshot_dir: Path) -> dict:
     """Per-run parameter overrides on top of config/<node>.yaml."""
     if node == "recorder":
-        return {"output": str(bag_dir)}
+        return {"output": str(bag_dir)} | recorder_namespace_params(opts.namespace)
     if node == "hand_sim":
         return {"realtime": opts.realtime, "snapshot_dir": str(snapshot_dir)}
     return {}
@@ -268,9 +206,8 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     report.bag = str(bag_dir)
     started = time.monotonic()
     refused = False
-    launcher = Launcher(out / "logs")
-    cell = Cell(launcher)
-    cell.progress = opts.progress
+    launcher = Launcher(out / "logs", namespace=opts.namespace)
+    cell = Commander(client=GraphClient("pbd_demo", watch=ProcessWatch(launcher), namespace=opts.namespace))
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
     here = tuple(n for n in wanted if n not in opts.remote)
     try:
@@ -289,9 +226,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         if opts.remote:
             opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
             cell.client.wait_for_nodes(opts.remote, up_s)
-        cell.client.wait_for_services(SERVICES, up_s)
-        cell.client.wait_for_topics(["/hand/joint_states", "/glove/joint_states"], up_s)
-        not_recorded = (recorder_params or {}).get("exclude_regex") or UNRECORDED_TOPICS
+        cell.wait_until_ready(up_s)
+        cell.client.wait_for_topics([cell.name("hand/joint_states"), cell.name("glove/joint_states")], up_s)
+        not_recorded = (recorder_params or {}).get("exclude_regex") or \
+            recorder_namespace_params(opts.namespace).get("exclude_regex", UNRECORDED_TOPICS)
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
         cell.client.refuse_twins(NODES)
         cell.wait_for_phase_readers(up_s)
@@ -300,7 +238,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
                       f"{report.step_times_s['graph_up']:.1f} s")
         event = teach(cell, config, opts, report)
         if execute_grasp:
-            execute(cell, config, event, report)
+            execute(cell, config, event, report, opts.progress)
     except NodeDied as exc:
         opts.alarm(f"{exc}\nstopping the other nodes (the recorder last)")
         raise
@@ -309,6 +247,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
         raise
     finally:
         cell.close()
+        cell.client.close()
         stop_recorder_last(launcher)
         if refused:  # the bag this run began holds the other cell's messages too
             shutil.rmtree(bag_dir, ignore_errors=True)
@@ -324,7 +263,8 @@ def bridge_port() -> int:
 def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
-    others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"])
+    others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"],
+                      namespace=launcher.namespace)
     others.stop_all()
     for process in recorder:
         launcher.stop(process, timeout_s=15.0)

@@ -17,13 +17,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
-from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
-
 from pbd_grasp.graph.client import private_client, shared_client
-from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
+from pbd_grasp.graph.commander import Commander, Refused
+from pbd_grasp.graph.demo import UNRECORDED_TOPICS, recorder_namespace_params, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
-from pbd_grasp.ros.qos import EVENTS
+from pbd_grasp.ros.messages import table_pose
 from pbd_grasp.vocabulary import stamp_s
 
 NODES = SIDES["robot"]
@@ -31,17 +29,18 @@ START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
 MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
-EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
-                  "/grasp/result", "/controller/status")
+EPISODE_TOPICS = ("hand/joint_states", "hand/tactile", "clock", "hand/effort_command", "hand/episode",
+                  "grasp/result", "controller/status")  # relative: under the cell's namespace
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None, remote: tuple[str, ...] = ()) -> dict:
+            bag: Path | None = None, remote: tuple[str, ...] = (), namespace: str = "/") -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
-    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here)."""
+    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here);
+    namespace: the cell's ROS namespace."""
     here = tuple(n for n in NODES if n not in remote)
     if "hand_sim" in remote and (realtime or snapshot):
         raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
@@ -49,12 +48,12 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
-    with Launcher(log_dir) as launcher:
+    with Launcher(log_dir, namespace=namespace) as launcher:
         if remote:
-            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id)
+            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id, namespace)
             where = f"{', '.join(remote)} on other hosts, {discovery(launcher.env)}"
         else:
-            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id, namespace=namespace)
             where = "localhost"
         with client:
             domain = client.context.get_domain_id()
@@ -79,15 +78,14 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
 def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
     `plan`; (its GraspResult, the controller's statuses of it)."""
-    results = client.collect(GraspResult, "/grasp/result", EVENTS)
-    status = client.collect(ControllerStatus, "/controller/status", EVENTS)
+    cell = Commander(client=client)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                   "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
                   "variant": plan.object_variant, "camera_rate_hz": 0.0}
     if snapshot_dir:
         sim_params["snapshot_dir"] = str(snapshot_dir)
     if bag:
-        launcher.start("recorder", {"output": str(bag)})
+        launcher.start("recorder", {"output": str(bag)} | recorder_namespace_params(launcher.namespace))
     if "hand_sim" in here:
         launcher.start("hand_sim", sim_params)
     if "hybrid_controller" in here:
@@ -96,31 +94,28 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
     client.wait_for_nodes(NODES, START_S)
-    client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
-    client.wait_for_topics(["/hand/effort_command", "/controller/status"], START_S)
-    client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+    cell.wait_until_ready(START_S, teacher=False)
+    client.wait_for_topics([cell.name("hand/effort_command"), cell.name("controller/status")], START_S)
+    client.wait_for_subscribers({cell.name("hand/episode"): 1, cell.name("hand/joint_states"): 1}, START_S)
     if bag:
-        client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
+        client.wait_for_subscriber("recorder", recorder_namespace_params(launcher.namespace).get(
+            "exclude_regex", UNRECORDED_TOPICS), START_S)
     client.refuse_twins(NODES)
-    recorders = client.wait_for_recorders(EPISODE_TOPICS, RECORDER_S)
+    recorders = client.wait_for_recorders([cell.name(t) for t in EPISODE_TOPICS], RECORDER_S)
     for recorder, left in recorders.items():
         if left:
             progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
     if recorders:  # the publishers match a new subscription a moment after the graph shows it
         client.spin_for(MATCH_SETTLE_S)
     # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
-    scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
-                               variant=plan.object_variant, target=plan.object_name)
-    reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
-    if not reset.success:
-        raise ValueError(f"hand_sim refused the scene: {reset.message}")
-    answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
-    if not answer.accepted:
-        raise ValueError(f"hand_sim refused the grasp: {answer.message}")
-    client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
-                      "grasp result from hand_sim")
+    try:
+        cell.reset_scene({plan.object_name: table_pose(plan.object_pose)}, plan.object_variant, plan.object_name,
+                         START_S)
+        result = cell.start_grasp(plan, START_S).result(timeout_s).result
+    except Refused as exc:
+        raise ValueError(str(exc)) from None
     client.spin_for(STATUS_TAIL_S)
-    return next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id]
+    return result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id]
 
 
 def summary(result, status: list, wall_s: float) -> dict:

@@ -18,11 +18,12 @@ START_S = 60.0  # node processes up and on the graph [s]
 WATCH_S = 1.0  # spin period while serving [s]
 
 
-def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print) -> None:
-    """Start `nodes` and keep them running until an exception: NodeDied (checked every WATCH_S [s]),
-    CellRunning, GraphTimeout, KeyboardInterrupt; the processes are always stopped on the way out."""
-    with Launcher(log_dir) as launcher:
-        client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id)
+def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print,
+          namespace: str = "/") -> None:
+    """Start `nodes` (in `namespace`) and keep them running until an exception: NodeDied (checked every
+    WATCH_S [s]), CellRunning, GraphTimeout, KeyboardInterrupt; the processes are always stopped on the way out."""
+    with Launcher(log_dir, namespace=namespace) as launcher:
+        client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id, namespace)
         with client:
             where = discovery(launcher.env)
             if launcher.env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
@@ -32,7 +33,8 @@ def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, p
                 launcher.start(node)
             client.wait_for_nodes(nodes, START_S)
             client.refuse_twins(nodes)
-            progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={client.context.get_domain_id()} ({where}); "
+            progress(f"nodes: {', '.join(nodes)} up in namespace {namespace} of ROS_DOMAIN_ID="
+                     f"{client.context.get_domain_id()} ({where}); "
                      f"logs in {log_dir}; Ctrl-C stops them")
             while True:
                 client.spin_for(WATCH_S)

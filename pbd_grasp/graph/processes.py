@@ -44,9 +44,11 @@ def find_executable(node: str) -> str:
     raise FileNotFoundError(f"no executable for node '{node}' on PATH; run `make setup` and `. ./env.sh`")
 
 
-def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None) -> list[str]:
-    """`--ros-args` for a node: its config YAML (when present) then `-p name:=value` overrides."""
-    args = ["--ros-args"]
+def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None,
+                  namespace: str = "/") -> list[str]:
+    """`--ros-args` for a node: its namespace (`-r __ns:=`, unless "/"), its config YAML (when present)
+    then `-p name:=value` overrides."""
+    args = ["--ros-args"] + (["-r", f"__ns:={namespace}"] if namespace != "/" else [])
     file = Path(params_file) if params_file else config_path(node)
     if file.is_file():
         args += ["--params-file", str(file)]
@@ -91,6 +93,7 @@ class Launcher:
     log_dir: Path
     env: dict[str, str] | None = None
     processes: list[NodeProcess] = field(default_factory=list)
+    namespace: str = "/"  # the ROS namespace of the nodes it starts (the cell's)
 
     def __post_init__(self):
         self.log_dir = Path(self.log_dir)
@@ -105,7 +108,8 @@ class Launcher:
         extra_args: Iterable[str] = (),
     ) -> NodeProcess:
         """Start executable `node`; `name` (default: node) labels its log and errors."""
-        return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
+        return self.run(name or node, [find_executable(node), *extra_args,
+                                       *ros_arguments(node, params, params_file, self.namespace)])
 
     def run(self, label: str, command: list[str]) -> NodeProcess:
         """Start any command as a watched node process labelled `label` (its log: <log_dir>/<label>.log).

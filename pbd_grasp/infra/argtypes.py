@@ -4,7 +4,7 @@ starts.
 
 `count(0, 100)`, `number(0.0, 10.0, open_low=True)` give argparse `type=` callables; `out_dir`,
 `out_file`, `in_file`, `in_dir` check paths; `sqlite_db` checks a grasp-experience database path;
-`scheduler` a Dask scheduler address.
+`scheduler` a Dask scheduler address; `ros_namespace` a ROS namespace.
 Light: only the standard library and pbd_grasp.robot.limits (the help of every verb stays fast).
 """
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -167,6 +168,26 @@ def scheduler(text: str) -> str:
     if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
         raise argparse.ArgumentTypeError(f"not tcp://HOST:PORT or local:N: {text!r}")
     return text
+
+
+_NAME_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+class InvalidNamespace(argparse.ArgumentTypeError, ValueError):
+    """A namespace that is not a valid ROS name (argparse's exit 2 on the command line, a ValueError
+    in Python)."""
+
+
+def ros_namespace(text: str) -> str:
+    """A ROS 2 namespace ("/", "/cell2", "/lab/cell2"; a leading "/" is added when missing).
+    InvalidNamespace naming it when it is not a valid ROS name: tokens of
+    letters, digits and underscores, none starting with a digit, no empty token, no "~" or "{}"."""
+    name = text if text.startswith("/") else "/" + text
+    tokens = name[1:].split("/") if name != "/" else []
+    if not all(_NAME_TOKEN.fullmatch(t) for t in tokens):
+        raise InvalidNamespace(f"namespace {text!r} is not a valid ROS name (tokens of letters, digits and "
+                                         "'_' separated by '/', none starting with a digit)")
+    return name
 
 
 def add_executor_arguments(parser, workers_default: int = 2) -> None:

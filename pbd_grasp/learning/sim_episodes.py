@@ -22,7 +22,17 @@ from pbd_grasp.lane.lockstep import Pacer, PacerSettings
 from pbd_grasp.learning.execution import approach_object
 from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.robot import limits
-from pbd_grasp.vocabulary import FAILED, HAND_DOF_NAMES, IDLE, PLACED, TICK_S, GraspOutcome, HandState, ObjectPlacement
+from pbd_grasp.vocabulary import (
+    CANCELED,
+    FAILED,
+    HAND_DOF_NAMES,
+    IDLE,
+    PLACED,
+    TICK_S,
+    GraspOutcome,
+    HandState,
+    ObjectPlacement,
+)
 
 
 def command_order(names) -> tuple[int, ...] | None:
@@ -127,10 +137,16 @@ class SimEpisodes:
 
     def prepare(self, plan_id: str, plan: PlannedGrasp, variant: str) -> str:
         """Reset the scene for `plan` and place the hand on its approach; the episode runs from here.
-        Returns PLACED or the discard outcome; ValueError (nothing changed) on a bad scene or plan."""
+        Returns PLACED or the discard outcome; ValueError (no episode started; the scene rebuilt at most)
+        on a bad scene or plan, or a start beyond the arm's reach."""
         self.check_idle()
         self.sim.validate(self.objects, variant, plan.object_name)
         self.sim.reset(self.objects, variant, plan.object_name)
+        reach_m = self.sim.params.reach_m
+        distance_m = self.sim.arm_distance_m(plan.approach, plan.object_pose)
+        if distance_m > reach_m:  # a start pose outside the arm's workspace: refused, not discarded
+            raise ValueError(f"plan '{plan_id}': the arm would need to reach {distance_m:.3f} m from its shoulder "
+                             f"to start the approach, beyond its reach of {reach_m} m")
         placed = approach_object(self.sim, plan)
         self.plan_id, self.plan = plan_id, plan
         self._wall = time.perf_counter()
@@ -209,6 +225,12 @@ class SimEpisodes:
             self._advance()  # on the last command
         elif action == lockstep.START_TIMEOUT:
             self.finish(FAILED, f"no effort command within start_timeout_s = {self.pacer.settings.start_timeout_s} s")
+
+    def cancel(self, why: str) -> None:
+        """End the running episode as CANCELED (a client canceled it): the hand stops and opens first."""
+        if self.running:
+            self.sim.open_hand()
+            self.finish(CANCELED, why)
 
     def abort(self, why: str) -> None:
         if self.running:

@@ -1,10 +1,16 @@
 """Node `hand_sim`: the MuJoCo cell (pbd_grasp.sim.HandSimulator) behind ROS topics and services.
 
-One episode per /hand_sim/execute_grasp: the scene is reset (last ResetScene/MoveObject state, target =
+One episode per goal of the ExecuteGrasp action hand_sim/execute_grasp (pbd_grasp.ros.grasp_action; the
+old ExecuteGrasp service of the same name is a thin alias of its goal: same checks, same start, no
+feedback): the scene is reset (last ResetScene/MoveObject state, target =
 plan.object_name), the hand is placed on the plan's approach for the believed pose plan.object_pose
 (precision: retracted), the plan goes out on /hand/episode (latched), then the lockstep protocol of
 pbd_grasp.lane.lockstep runs at 1 kHz of simulated time (`realtime:=true` paces it to the wall clock) until
-plan.duration; the result (outcome, quality, contacts) goes out on /grasp/result. The scene and the
+plan.duration; the result (outcome, quality, contacts) goes out on /grasp/result and as the goal's
+result. A goal is rejected at acceptance (the reason logged at WARN) when the plan is bad, the object is
+not in the scene, the start is beyond the arm's reach or another grasp runs; a cancel stops the episode
+and opens the hand (outcome canceled); feedback goes out every FEEDBACK period of simulated time from the
+lane (after the state of the tick went out). The scene and the
 episodes are pbd_grasp.learning.sim_episodes.SimEpisodes. The 1 kHz path runs on a FastLane
 (pbd_grasp.ros.lockstep_io); services, the camera timer and the rest on the executor.
 Camera images (/camera/image_raw, /camera/camera_info) are rendered at camera_rate_hz while idle.
@@ -19,9 +25,14 @@ in /diagnostics (the last good command is held).
 """
 from __future__ import annotations
 
+import functools
+
 from diagnostic_msgs.msg import DiagnosticArray
+from pbd_grasp_msgs.action import ExecuteGrasp as ExecuteGraspAction
 from pbd_grasp_msgs.msg import ControllerStatus, GraspPlan, GraspResult, HandCommand
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.task import Future
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
@@ -29,6 +40,14 @@ from pbd_grasp.infra.cdr import LaneCommand
 from pbd_grasp.learning.sim_episodes import EpisodeResult, SimEpisodes, check_snapshot_dir, save_snapshot
 from pbd_grasp.parameters.hand_sim import PACER, SCHEMA, initial_objects, pacer_settings, sim_params
 from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
+from pbd_grasp.ros.grasp_action import (
+    ABORTED,
+    SUCCEEDED,
+    FeedbackBuffer,
+    feedback_period_ticks,
+    result_of,
+    terminal_state,
+)
 from pbd_grasp.ros.lockstep_io import FastLane, StatePublisher, command_subscription
 from pbd_grasp.ros.messages import (
     approach,
@@ -45,9 +64,10 @@ from pbd_grasp.ros.qos import CAMERA, EVENTS, LATCHED, MARKERS, STATUS, reader
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.viz.markers import plan_markers
 from pbd_grasp.viz.scene_feed import SceneFeed
-from pbd_grasp.vocabulary import PLACED
+from pbd_grasp.vocabulary import PLACED, TICK_NS
 
 DIAGNOSTICS_PERIOD_S = 1.0  # /diagnostics while the node runs [s]
+RESULT_KEEP_S = 60  # a finished goal's result is kept this long for its client's get_result [s]
 
 
 class HandSimNode(CellNode):
@@ -63,7 +83,7 @@ class HandSimNode(CellNode):
         self.state_out = StatePublisher(self)
         self.cell = SimEpisodes(self.sim, objects, pacer_settings(p), send_state=self._send_state,
                                 resend=self.state_out.republish, rejected=self._rejected,
-                                stepped=self.markers_if_due, finished=self._publish_result, snapshot=self._snapshot)
+                                stepped=self._stepped, finished=self._publish_result, snapshot=self._snapshot)
         self.episode_pub = self.create_publisher(GraspPlan, "/hand/episode", LATCHED)
         self.result_pub = self.create_publisher(GraspResult, "/grasp/result", EVENTS)
         self.image_pub = self.create_publisher(Image, "/camera/image_raw", CAMERA)
@@ -76,6 +96,15 @@ class HandSimNode(CellNode):
         self.serve(MoveObject, "/hand_sim/move_object", self._move_object)
         self.serve(PlaceHand, "/hand_sim/place_hand", self._place_hand)
         self.serve(ExecuteGrasp, "/hand_sim/execute_grasp", self._execute_grasp, "accepted")
+        self._goal = None  # the running goal's ServerGoalHandle (None: idle, or an episode of the service)
+        self._episode_done = Future()  # the running episode's EpisodeResult
+        self._feedback = FeedbackBuffer()
+        self._feedback_every = feedback_period_ticks()
+        self._feedback_next = 0  # simulator tick of the next feedback
+        # (the node keeps the server; each goal's execute callback is given when it is accepted)
+        ActionServer(self, ExecuteGraspAction, "/hand_sim/execute_grasp", self._goal_result,
+                     goal_callback=self._goal_request, handle_accepted_callback=self._goal_accepted,
+                     cancel_callback=self._cancel_request, result_timeout=RESULT_KEEP_S)
         self._camera_timer = None
         self._start_camera()
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
@@ -123,26 +152,79 @@ class HandSimNode(CellNode):
         return res
 
     def _execute_grasp(self, req, res):
-        plan_msg = req.plan
+        res.message = self._start(req.plan)
+        res.accepted = True
+        return res
+
+    def _start(self, plan_msg) -> str:
+        """Start the episode of `plan_msg` (the action's goal, the service's request): what it did, or a
+        ValueError naming why not (nothing started)."""
         self.cell.check_idle()
         plan = plan_from_msg(plan_msg)
         variant = plan_msg.object_variant or self.sim.variant
         placed = self.cell.prepare(plan_msg.plan_id, plan, variant)  # from here on nothing is refused
+        self._episode_done = Future()
         label = f"{plan.scheme.barrett_grasp} on {plan.object_name} ({plan_msg.approach_source or 'plan'})"
         self.feed.scene_changed(self.sim.model, plan_markers(plan.object_name, variant, plan.approach,
                                                              plan.object_pose, label), contacts_valid=True)
-        res.accepted = True
         if placed != PLACED:
-            res.message = f"approach discarded: {placed} ({self.sim.placement_message})"
-            self.cell.finish(placed, res.message)
-            return res
+            message = f"approach discarded: {placed} ({self.sim.placement_message})"
+            self.cell.finish(placed, message)
+            return message
         n_ticks = self.cell.begin(pacer_settings(self.p))
         self.feed.clock.restart(self.sim.tick)
+        self._feedback.begin(self.sim.tick, plan.scheme.force_setpoint_n)
+        self._feedback_next = self.sim.tick
         self.episode_pub.publish(plan_msg)
         self.cell.send_current()
-        res.message = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
-        self.get_logger().info(res.message)
-        return res
+        message = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
+        self.get_logger().info(message)
+        return message
+
+    # ------------------------------------------------------------------ the ExecuteGrasp action
+    def _goal_request(self, goal) -> GoalResponse:
+        """Start the goal's episode at once (so a bad plan is rejected at acceptance), or reject it."""
+        try:
+            self._start(goal.plan)
+        except ValueError as exc:
+            self.get_logger().warning(f"execute_grasp refused: {exc}")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _goal_accepted(self, goal_handle) -> None:
+        """The goal of the episode just started: feedback goes to it, its result waits for the episode."""
+        done = self._episode_done
+        if not done.done():
+            self._goal = goal_handle
+        goal_handle.execute(functools.partial(self._goal_result, done))
+
+    async def _goal_result(self, done: Future, goal_handle):
+        """The goal's terminal state and Result, once its episode ended (`done`)."""
+        result: EpisodeResult = await done
+        state = terminal_state(result.outcome)
+        if state == SUCCEEDED:
+            goal_handle.succeed()
+        elif state == ABORTED:
+            goal_handle.abort()
+        else:
+            goal_handle.canceled()
+        return result_of(grasp_result_msg(result), result.evaluation is not None)
+
+    def _cancel_request(self, goal_handle) -> CancelResponse:
+        """Cancel the running goal: the hand stops and opens, the episode ends canceled."""
+        if goal_handle is not self._goal or not self.cell.running:
+            return CancelResponse.REJECT
+        self.cell.cancel("canceled by the client")
+        self.feed.scene_changed(self.sim.model, contacts_valid=True)
+        return CancelResponse.ACCEPT
+
+    def _send_feedback(self) -> None:
+        """After a step: the goal's feedback when its tick is due (every FEEDBACK_RATE_HZ of simulated time)."""
+        tick = self.sim.tick
+        if self._goal is not None and tick >= self._feedback_next:
+            self._feedback_next = tick + self._feedback_every
+            self._goal.publish_feedback(self._feedback.fill(tick, tick * TICK_NS, self.sim.state().tactile_n,
+                                                            self.sim.contact_count()))
 
     # ------------------------------------------------------------------ lockstep I/O
     def _send_state(self, state) -> None:
@@ -158,6 +240,9 @@ class HandSimNode(CellNode):
             self.cell.command(msg.plan_id, msg.tick, msg.joint_names, msg.effort)
 
     def _publish_result(self, result: EpisodeResult) -> None:
+        self._goal = None
+        if not self._episode_done.done():
+            self._episode_done.set_result(result)
         self.result_pub.publish(grasp_result_msg(result))
         self.feed.clock.request()
         self.get_logger().info(self.cell.summary(result))
@@ -180,6 +265,13 @@ class HandSimNode(CellNode):
         """A controller phase change within the episode makes markers due."""
         if self.cell.phase_changed(msg.plan_id, msg.phase):
             self.feed.clock.request()
+        if self.cell.running and msg.plan_id == self.cell.plan_id:
+            self._feedback.status(msg.phase, msg.force_setpoint)
+
+    def _stepped(self) -> None:
+        """After every step of an episode: the goal's feedback, then markers, each when due."""
+        self._send_feedback()
+        self.markers_if_due()
 
     def markers_if_due(self) -> None:
         """Publish /scene/markers when due (pbd_grasp.viz.scene_feed)."""

@@ -199,7 +199,7 @@ def load_node_params(node: str, path: str | Path | None = None) -> dict[str, Any
     file = Path(path) if path else config_path(node)
     with open(file, encoding="utf-8") as stream:
         document = yaml.safe_load(stream) or {}
-    for key in (node, f"/{node}", "/**"):
+    for key in (node, f"/{node}", f"/**/{node}", "/**"):
         section = document.get(key)
         if isinstance(section, dict) and "ros__parameters" in section:
             return dict(section["ros__parameters"])

@@ -12,14 +12,24 @@ from pbd_grasp.vocabulary import FAILED, FORCE_CLOSURE, SIMULATION_ERROR, Contac
 class Evaluation:
     """Contacts and quality of HandSimulator's current state."""
 
+    def _hand_target_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(ncon,) geom1 and geom2 of the current contacts and (ncon,) bool masks: the hand's geom first
+        and the target's second (obj_second), or the other way round (obj_first)."""
+        d = self.data
+        ncon = d.ncon
+        g1, g2 = d.contact.geom1[:ncon], d.contact.geom2[:ncon]
+        return g1, g2, self._hand_geom[g1] & self._target_geom[g2], self._hand_geom[g2] & self._target_geom[g1]
+
+    def contact_count(self) -> int:
+        """How many contacts the hand has with the target object now (no forces computed)."""
+        _, _, obj_second, obj_first = self._hand_target_contacts()
+        return int(np.count_nonzero(obj_second | obj_first))
+
     def contacts(self) -> Contacts:
         """Contacts between the hand and the target object (world frame, normals into the object)."""
         m, d = self.model, self.data
-        ncon = d.ncon
         con = d.contact
-        g1, g2 = con.geom1[:ncon], con.geom2[:ncon]
-        obj_second = self._hand_geom[g1] & self._target_geom[g2]
-        obj_first = self._hand_geom[g2] & self._target_geom[g1]
+        g1, g2, obj_second, obj_first = self._hand_target_contacts()
         idx = np.flatnonzero(obj_second | obj_first)
         normals = con.frame[idx, :3] * np.where(obj_second[idx], 1.0, -1.0)[:, None]
         force = np.zeros(len(idx))

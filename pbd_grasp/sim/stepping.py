@@ -20,6 +20,18 @@ class Stepping:
         self._any_broken = False
         self._ctrl_view[4:] = 0.0
 
+    def open_hand(self) -> HandState:
+        """Stop the hand and open its fingers at once (spread kept; proximal and distal joints at 0,
+        the hand's joint velocities and motor commands 0, breakaway released): the hand after a
+        canceled grasp. Objects stay where they are; time does not advance."""
+        self._release_breakaway()
+        self._ctrl_view[:] = 0.0
+        zero = np.zeros(3)
+        self._set_fingers(float(self._qpos[self._qadr[0]]), zero, zero)
+        self._qvel[self._dadr] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        return self.state()
+
     def step(self, torque_nm: np.ndarray) -> HandState:
         """Apply joint torques (4,) [N m] (spread, f1, f2, f3; positive closes) for one 1 ms step.
 

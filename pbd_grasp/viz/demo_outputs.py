@@ -32,26 +32,28 @@ def topic_counts(bag: Path) -> dict[str, int]:
     return counts
 
 
-def grasp_log(bag: Path) -> dict[str, np.ndarray]:
+def grasp_log(bag: Path, namespace: str = "/") -> dict[str, np.ndarray]:
     """Arrays of the hand during the bag's grasp episodes.
 
     Returns time_s (N,) [s sim time], q_rad (N, 4) spread, f1, f2, f3 [rad], tactile_n (N, 3) [N],
     from /hand/joint_states and /hand/tactile paired by stamp; also status_time_s, grasp_force_n and
-    force_setpoint_n (M,) from /controller/status.
+    force_setpoint_n (M,) from /controller/status (each under `namespace`: the cell's).
     """
+    ns = "" if namespace == "/" else namespace
+    js_topic, tactile_topic, status_topic = f"{ns}/hand/joint_states", f"{ns}/hand/tactile", f"{ns}/controller/status"
     joints: dict[int, np.ndarray] = {}
     pads: dict[int, np.ndarray] = {}
     status = []
     with open_bag(bag) as reader:
         wanted = [c for c in reader.connections
-                  if c.topic in ("/hand/joint_states", "/hand/tactile", "/controller/status")]
+                  if c.topic in (js_topic, tactile_topic, status_topic)]
         for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = stamp_ns(msg.header.stamp)
-            if connection.topic == "/hand/joint_states":
+            if connection.topic == js_topic:
                 index = [list(msg.name).index(n) for n in ACTUATED_JOINTS]
                 joints[stamp] = np.asarray(msg.position)[index]
-            elif connection.topic == "/hand/tactile":
+            elif connection.topic == tactile_topic:
                 pads[stamp] = np.asarray(msg.normal_force, dtype=float)[:3]
             else:
                 status.append((stamp, msg.grasp_force, msg.force_setpoint))
@@ -67,11 +69,11 @@ def grasp_log(bag: Path) -> dict[str, np.ndarray]:
     }
 
 
-def write_outputs(bag: Path, out: Path, plan_id: str = "") -> dict[str, str]:
+def write_outputs(bag: Path, out: Path, plan_id: str = "", namespace: str = "/") -> dict[str, str]:
     """Write out/grasp_log.png (Fig. 7 style) and out/topic_counts.json; returns their paths by name,
     with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when it exists."""
     out = Path(out)
-    log = grasp_log(bag)
+    log = grasp_log(bag, namespace)
     outputs = {}
     counts_path = out / "topic_counts.json"
     counts_path.write_text(json.dumps(topic_counts(bag), indent=1, sort_keys=True))

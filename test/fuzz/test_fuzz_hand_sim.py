@@ -1,6 +1,7 @@
 """Message fuzzer, hand_sim: its four services and /hand/effort_command (test/support/fuzz_values.py makes
 the inputs, test/support/fuzz_harness.py counts them). After the bursts the node is alive and a valid
-ExecuteGrasp still runs an episode to its GraspResult under a trivial controller (this test)."""
+ExecuteGrasp still runs an episode to its GraspResult under a trivial controller (this test). The
+ExecuteGrasp action's goals and cancels: test_fuzz_grasp_action."""
 from __future__ import annotations
 
 import math
@@ -26,10 +27,23 @@ from fuzz_values import LONG_STRING, Mutator
 from pbd_grasp_msgs.msg import ApproachVector, GraspPlan, GraspResult, HandCommand, TablePose, TactileArray
 from pbd_grasp_msgs.srv import ExecuteGrasp, MoveObject, PlaceHand, ResetScene
 
+from pbd_grasp.parameters.hand_sim import SCHEMA as HAND_SIM
 from pbd_grasp.robot import limits
+from pbd_grasp.robot.sim_settings import SimParams
+from pbd_grasp.ros.messages import approach, table_pose
 from pbd_grasp.ros.qos import EVENTS, LOCKSTEP, STATUS
-from pbd_grasp.sim import scene
-from pbd_grasp.vocabulary import BARRETT_GRASPS, HAND_DOF_NAMES, OBJECTS, OUTCOMES, STRATEGIES, TICK_S, VARIANTS
+from pbd_grasp.sim import HandSimulator, scene
+from pbd_grasp.vocabulary import (
+    BARRETT_GRASPS,
+    HAND_DOF_NAMES,
+    OBJECTS,
+    OUTCOMES,
+    STRATEGIES,
+    TICK_S,
+    VARIANTS,
+    ObjectPlacement,
+)
+from pbd_grasp.vocabulary import TablePose as PoseTuple
 
 SEED = fuzz_seed(12)
 SCENE = (("orange", (0.0, 0.0, 0.0)), ("mug", (0.1, 0.05, 0.0)))
@@ -127,6 +141,26 @@ def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE), variant_read: bool
     return OK
 
 
+def execute_expect(plan, sims: dict) -> str:
+    """plan_expect, and BAD when the plan's start is beyond the arm's reach (refused at acceptance: an
+    independent HandSimulator of the scene per variant and target, cached in `sims`)."""
+    verdict = plan_expect(plan)
+    if verdict != OK:
+        return verdict
+    variant = plan.object_variant or "primitive"
+    key = (variant, plan.object_name)
+    if key not in sims:
+        sims[key] = HandSimulator([ObjectPlacement(n, PoseTuple(*p)) for n, p in SCENE], variant, plan.object_name,
+                                  SimParams(arm_base_m=tuple(HAND_SIM["arm_base_m"].default),
+                                            reach_m=HAND_SIM["reach_m"].default,
+                                            wrist_offset_m=HAND_SIM["wrist_offset_m"].default))
+    sim = sims[key]
+    distance = sim.arm_distance_m(approach(plan.approach), table_pose(plan.object_pose))
+    if abs(distance - sim.params.reach_m) < 1e-6:
+        return ANY
+    return BAD if distance > sim.params.reach_m else OK
+
+
 def command_expect(msg, tick: int, plan_id: str) -> str:
     """Which counter of hand_sim's /diagnostics a command must land in: 'stale' (another plan or an
     older tick), 'future' (a tick not reached), 'rejected' (bad joint names or torques) or OK."""
@@ -166,6 +200,7 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
         if answer is not None and not answer.success:
             tally.fail("reset_scene", "a valid scene was refused", detail=answer.message)
 
+    sims: dict = {}
     deadline = Deadline(2 * BURST_S)  # services and the command stream: two bursts
     bursts = [
         ("reset_scene", ResetScene, base_reset(), reset_expect, "success"),
@@ -175,7 +210,7 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
             approach=ApproachVector(theta=0.0, standoff=0.25), preshape=[math.pi / 3, 0.0, 0.0, 0.0],
             use_believed_pose=True, believed_pose=TablePose()), place_expect, "outcome"),
         ("execute_grasp", ExecuteGrasp, ExecuteGrasp.Request(plan=orange_plan("fz", 50)),
-         lambda req: plan_expect(req.plan), "accepted"),
+         lambda req: execute_expect(req.plan, sims), "accepted"),
     ]
     for i, (name, srv, base, expect, field) in enumerate(bursts):
         for mutant in Mutator(base, SEED + i).mutants(COUNTS[name]):

@@ -17,7 +17,8 @@ from pbd_grasp.parameters import load_node_params
 from pbd_grasp.planning.mapping import GraspScheme, PlannedGrasp
 from pbd_grasp.sim import HandSimulator
 from pbd_grasp.vocabulary import (
-    DISCARDED_REACH,
+    CANCELED,
+    DISCARDED_TABLE,
     FAILED,
     FORCE_CLOSURE,
     HAND_DOF_NAMES,
@@ -117,10 +118,32 @@ def test_a_command_of_another_plan_is_not_stepped_on(params):
 
 def test_a_discarded_approach_ends_the_episode_at_once():
     cell = Cell()
+    below = Approach(math.pi, 0.0, 0.0, standoff=0.25)  # from below: through the table
+    assert cell.start(wrap(0.2, below)) == DISCARDED_TABLE
+    cell.episodes.finish(DISCARDED_TABLE, cell.sim.placement_message)
+    assert cell.results[-1].outcome == DISCARDED_TABLE and not cell.episodes.running
+
+
+def test_a_start_beyond_the_arms_reach_is_refused_before_the_episode():
+    cell = Cell()
     far = Approach(0.0, 0.0, 0.0, standoff=1.5)  # the arm's reach ends well before
-    assert cell.start(wrap(0.2, far)) == DISCARDED_REACH
-    cell.episodes.finish(DISCARDED_REACH, cell.sim.placement_message)
-    assert cell.results[-1].outcome == DISCARDED_REACH and not cell.episodes.running
+    with pytest.raises(ValueError, match=r"reach 1\.\d+ m from its shoulder .* beyond its reach of 1\.0 m"):
+        cell.start(wrap(0.2, far))
+    assert not cell.episodes.running and not cell.results
+
+
+def test_a_canceled_episode_opens_the_hand_and_ends_canceled():
+    cell = Cell()
+    cell.start(wrap(0.2))
+    for tick in range(60):
+        cell.episodes.command("p1", tick, HAND_DOF_NAMES, (0.0, 0.3, 0.3, 0.3))
+    assert cell.sim.state().q_rad[1:].max() > 0.05  # closing
+    cell.episodes.cancel("canceled by the client")
+    result = cell.results[-1]
+    assert result.outcome == CANCELED and result.evaluation is None and not cell.episodes.running
+    assert result.state.q_rad[1:].max() == 0.0 and not result.state.qd_rad_s.any()  # open and at rest
+    cell.episodes.cancel("again")  # idle: nothing happens
+    assert len(cell.results) == 1
 
 
 def test_command_order_names_the_standard_order_a_permutation_or_nothing():

@@ -1,0 +1,26 @@
+"""examples/commander_demo.py against the real robot side (hand_sim + hybrid_controller processes): the
+first grasp ends canceled a few ticks after the cancel, the second reaches force closure."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "commander_demo.py"
+SIM = {"camera_rate_hz": 0.0, "object_names": ["rice_box"], "object_poses": [0.0, 0.0, 0.0]}
+
+
+def test_the_commander_example_cancels_one_grasp_and_completes_another(launch_node, tmp_path):
+    launch_node("hand_sim", SIM)
+    launch_node("hybrid_controller")
+    run = subprocess.run([sys.executable, str(EXAMPLE), "--cancel-at", "1.0"], capture_output=True, text=True,
+                         timeout=300)
+    print(run.stdout)
+    assert run.returncode == 0, run.stdout + run.stderr
+    feedback = [line for line in run.stdout.splitlines() if line.startswith("  t ")]
+    assert len(feedback) >= 4 + 16  # 4 lines per simulated second: ~1 s canceled, ~5 s completed
+    canceled = re.search(r"grasp 1: canceled, outcome canceled after ([\d.]+) s, cancel took (\d+) ticks", run.stdout)
+    assert canceled and 1.0 <= float(canceled[1]) < 1.2 and int(canceled[2]) <= 50, run.stdout
+    done = re.search(r"grasp 2: succeeded, outcome force_closure, epsilon_l1 ([\d.]+)", run.stdout)
+    assert done and float(done[1]) > 0.0, run.stdout

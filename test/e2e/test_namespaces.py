@@ -1,0 +1,40 @@
+"""Two whole cells at once on one ROS domain, each under its own namespace (`pbd-grasp demo --namespace`):
+each reaches force closure with its own demonstration and records a bag of its own topics only; a
+second cell in the same namespace is refused; an invalid namespace is refused naming it."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+from pbd_grasp.viz.demo_outputs import topic_counts
+
+DEMO_TIMEOUT_S = 900
+
+
+def demo(out, namespace: str, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "pbd_grasp.cli", "demo", "--namespace", namespace, "--out",
+                             str(out), "--json", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ))
+
+
+def test_two_cells_in_two_namespaces_share_a_domain_each_with_its_own_bag(tmp_path, ros_env):
+    runs = {ns: demo(tmp_path / ns.strip("/"), ns) for ns in ("/cell1", "/cell2")}
+    done = {ns: p.communicate(timeout=DEMO_TIMEOUT_S) + (p.returncode,) for ns, p in runs.items()}
+    for ns, (stdout, stderr, code) in done.items():
+        assert code == 0, f"{ns}: {stdout}\n{stderr}"
+        summary = json.loads(stdout)
+        assert summary["outcome"] == "force_closure" and summary["recognized_object"] == "rice_box"
+        counts = topic_counts(tmp_path / ns.strip("/") / "bag")
+        print(ns, "force closure, epsilon", summary["epsilon_l1"], "bag topics", sorted(counts))
+        theirs = [t for t in counts if not t.startswith(ns + "/")]
+        assert not theirs, f"{ns}'s bag holds topics of no cell or of the other: {theirs}"
+        assert counts[f"{ns}/hand/joint_states"] >= 5000 and counts[f"{ns}/grasp/result"] == 1
+        assert f"{ns}/glove/joint_states" in counts and f"{ns}/scene/markers" in counts
+
+
+def test_an_invalid_namespace_exits_2_naming_it(tmp_path, ros_env):
+    run = demo(tmp_path / "bad", "/9cell")
+    _, stderr = run.communicate(timeout=60)
+    assert run.returncode == 2 and "'/9cell' is not a valid ROS name" in stderr

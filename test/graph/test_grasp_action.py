@@ -1,0 +1,152 @@
+"""The ExecuteGrasp action of hand_sim, driven through pbd_grasp.graph.commander against the real robot
+side (hand_sim + hybrid_controller processes): feedback, result, cancel, rejections, a client that
+disappears."""
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from action_msgs.srv import CancelGoal
+from pbd_grasp_msgs.msg import GraspResult
+from unique_identifier_msgs.msg import UUID
+
+from pbd_grasp.graph.commander import Commander, Refused
+from pbd_grasp.ros.grasp_action import Result
+from pbd_grasp.ros.qos import EVENTS
+from pbd_grasp.vocabulary import CANCELED, FORCE_CLOSURE, TablePose
+
+OBJECT, GRASP = "rice_box", "wrap"
+SIM = {"camera_rate_hz": 0.0, "object_names": [OBJECT], "object_poses": [0.0, 0.0, 0.0]}
+CANCEL_AT_S = 1.0  # episode time of the cancel [s]
+
+
+@pytest.fixture
+def cell(launch_node, graph):
+    """A Commander on the real robot side, its scene the rice box alone."""
+    launch_node("hand_sim", SIM)
+    launch_node("hybrid_controller")
+    commander = Commander(client=graph)
+    commander.wait_until_ready(60.0, teacher=False)
+    graph.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, 30.0)
+    # services are announced before the node spins (its constructor goes on): under load the first
+    # answer can take a while
+    commander.reset_scene({OBJECT: TablePose(0.0, 0.0, 0.0)}, target=OBJECT, timeout_s=60.0)
+    yield commander
+    commander.close()
+
+
+def plan(cell, plan_id: str, **fields):
+    msg = cell.plan_grasp(OBJECT, GRASP, plan_id=plan_id)
+    for key, value in fields.items():
+        setattr(msg, key, value)
+    return msg
+
+
+def wait_feedback(task, until_s: float) -> None:
+    while not task.is_complete() and (task.feedback() is None or task.feedback().episode_time < until_s):
+        pass
+
+
+def test_a_grasp_goal_streams_feedback_and_ends_in_the_result_on_grasp_result(cell, graph):
+    published = graph.collect(GraspResult, "/grasp/result", EVENTS)
+    task = cell.start_grasp(plan(cell, "g1"))
+    result = task.result(120.0)
+    graph.spin_until(lambda: any(r.plan_id == "g1" for r in published), 10.0, "/grasp/result of g1")
+    on_topic = next(r for r in published if r.plan_id == "g1")
+    assert task.status == "succeeded" and result.error_code == Result.NONE and result.error_msg == ""
+    assert result.result.outcome == on_topic.outcome == FORCE_CLOSURE
+    assert result.result.epsilon_l1 == on_topic.epsilon_l1 > 0.0
+    ticks = [f.tick for f in task.feedbacks]
+    duration_s = result.result.sim_time
+    # ~25 Hz of simulated time: one message every 40 ticks (a few may be lost on a busy machine)
+    assert 0.8 * 25 * duration_s <= len(ticks) <= 25 * duration_s + 1, len(ticks)
+    assert ticks == sorted(set(ticks)) and all(b - a >= 40 for a, b in zip(ticks, ticks[1:]))
+    last = task.feedbacks[-1]
+    assert math.isclose(last.episode_time, last.tick * 1e-3)
+    assert {f.phase for f in task.feedbacks} >= {"closing", "holding"} or "settled" in {f.phase for f in task.feedbacks}
+    assert math.isclose(last.grasp_force, sum(last.pad_forces)) and last.grasp_force > 0.5 * last.force_setpoint
+    assert last.contacts >= 2 and last.force_setpoint > 0.0
+
+
+def test_cancel_stops_and_opens_the_hand_ends_canceled_and_frees_the_lane(cell, graph):
+    task = cell.start_grasp(plan(cell, "c1"))
+    wait_feedback(task, CANCEL_AT_S)
+    asked_tick = task.feedback().tick
+    assert task.cancel()
+    result = task.result(30.0)
+    assert task.status == "canceled" and result.error_code == Result.CANCELED
+    assert result.result.outcome == CANCELED
+    took = round(result.result.sim_time * 1000) - asked_tick
+    assert 0 <= took <= 50, took  # within a few ticks of the last feedback the client saw
+    assert max(result.result.final_joint_angles[1:]) < 0.05  # fingers open
+    assert not task.cancel()  # a finished goal: answered, nothing canceled
+    again = cell.start_grasp(plan(cell, "c2"))  # the lane is free at once
+    assert again.result(120.0).result.outcome == FORCE_CLOSURE
+
+
+def test_bad_goals_and_a_second_goal_are_rejected_with_the_reason(cell):
+    bad = {
+        "NaN force": dict(force_setpoint=math.nan),
+        "unknown object": dict(object_name="teapot"),
+        "out of reach": dict(object_pose=plan(cell, "x").object_pose.__class__(x=0.0, y=-0.9, phi=0.0)),
+    }
+    reasons = {}
+    for what, fields in bad.items():
+        with pytest.raises(Refused) as refused:
+            cell.start_grasp(plan(cell, f"bad {what}", **fields))
+        reasons[what] = str(refused.value)
+    assert "force_setpoint" in reasons["NaN force"]
+    assert "teapot" in reasons["unknown object"]
+    assert "reach" in reasons["out of reach"] or "table" in reasons["out of reach"], reasons
+    running = cell.start_grasp(plan(cell, "r1"))
+    with pytest.raises(Refused, match="still running"):
+        cell.start_grasp(plan(cell, "r2"))
+    assert running.result(120.0).result.plan_id == "r1"
+
+
+def test_cancel_of_an_unknown_goal_is_answered_and_changes_nothing(cell, graph):
+    request = CancelGoal.Request()
+    request.goal_info.goal_id = UUID(uuid=list(range(16)))
+    answer = graph.call(CancelGoal, "/hand_sim/execute_grasp/_action/cancel_goal", request, 10.0)
+    assert answer.return_code == CancelGoal.Response.ERROR_UNKNOWN_GOAL_ID and not answer.goals_canceling
+    assert cell.start_grasp(plan(cell, "u1")).result(120.0).result.outcome == FORCE_CLOSURE
+
+
+CLIENT = textwrap.dedent("""
+    import sys, time
+    from pbd_grasp.graph.commander import Commander
+    with Commander() as cell:
+        cell.wait_until_ready(60.0, teacher=False)
+        plan = cell.plan_grasp("rice_box", "wrap", plan_id="orphan")
+        plan.duration = 2.0
+        task = cell.start_grasp(plan)
+        print("accepted", flush=True)
+        while True:
+            task.is_complete()
+""")
+
+
+def test_a_client_that_disappears_mid_goal_does_not_leave_the_hand_busy(cell, graph, tmp_path):
+    published = graph.collect(GraspResult, "/grasp/result", EVENTS)
+    orphan = subprocess.Popen([sys.executable, "-c", CLIENT], stdout=subprocess.PIPE, text=True)
+    try:
+        assert orphan.stdout.readline().strip() == "accepted"
+        orphan.send_signal(signal.SIGKILL)
+    finally:
+        orphan.wait(10)
+    graph.spin_until(lambda: any(r.plan_id == "orphan" for r in published), 60.0, "the orphan's result")
+    task = cell.start_grasp(plan(cell, "after"))
+    assert task.result(120.0).result.outcome == FORCE_CLOSURE
+
+
+def test_rclpy_graph_api_lists_the_action_as_ros2cli_would(cell, graph):
+    """What `ros2 action list -t` and `ros2 action info` read (ros2action.api: rclpy.action.graph)."""
+    from rclpy.action import get_action_names_and_types, get_action_server_names_and_types_by_node
+
+    assert ("/hand_sim/execute_grasp", ["pbd_grasp_msgs/action/ExecuteGrasp"]) in get_action_names_and_types(graph.node)
+    assert get_action_server_names_and_types_by_node(graph.node, "hand_sim", "/") == [
+        ("/hand_sim/execute_grasp", ["pbd_grasp_msgs/action/ExecuteGrasp"])]
