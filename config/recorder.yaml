@@ -6,8 +6,9 @@
     output: ""              # bag folder to create (must not exist); "" = rosbag2_YYYY_MM_DD-HH_MM_SS here
     topics: [""]            # exact topic names; [""] = none listed (a parameter file cannot hold [])
     include_regex: ""       # whole-name regex of topics to record; "" = none
-    exclude_regex: "/viewer/.*" # whole-name regex of topics never to record ("" = none): the viewers' 30 Hz
-                                # mirrors of the 1 kHz topics, which repeat every 33rd of their messages
+    exclude_regex: "/viewer/.*|.*/_action/.*" # whole-name regex of topics never to record ("" = none): the
+                                # viewers' 30 Hz mirrors of the 1 kHz topics, which repeat every 33rd of their
+                                # messages, and actions' hidden status/feedback topics (as ros2 bag record)
     max_bag_size: 0         # start a new .mcap file once one reaches this size [bytes]; 0 = never split
     chunk_size: 1048576     # uncompressed MCAP chunk [bytes]: the compression unit
     flush_s: 0.5            # a chunk is written at least this often [s]: a SIGKILL loses at most this much

@@ -5,7 +5,7 @@ import shutil
 import sys
 
 from pbd_grasp.infra import argtypes as _args
-from pbd_grasp.lane.lockstep import VIEWER_TOPICS
+from pbd_grasp.parameters.recorder import NOT_RECORDED
 
 # Which object the teacher moves for each human grasp type in the sample bags (a plausible pairing).
 SAMPLE_OBJECTS = {
@@ -14,7 +14,7 @@ SAMPLE_OBJECTS = {
     "precision_disk": "zip_disc_box", "precision_sphere": "orange", "tripod": "mug",
 }
 # The sample bags keep the teacher's side and the vision; the 1 kHz robot topics are not in them.
-RECORDER_EXCLUDE = rf"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events|{VIEWER_TOPICS}"
+RECORDER_EXCLUDE = rf"/hand/.*|/clock|/controller/.*|/diagnostics|/rosout|/parameter_events|{NOT_RECORDED}"
 
 
 def register(subparsers) -> None:

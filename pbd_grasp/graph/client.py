@@ -110,7 +110,7 @@ class GraphClient:
         client = self._clients.get(service)
         if client is None:
             client = self._clients[service] = self.node.create_client(srv_type, service)
-        owner = service.strip("/").split("/")[0]
+        owner = service.strip("/").split("/")[-2] if service.count("/") > 1 else service.strip("/")
         deadline = time.monotonic() + timeout_s
         while True:
             future = client.call_async(request)

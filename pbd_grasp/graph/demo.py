@@ -27,12 +27,13 @@ from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWat
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
+from pbd_grasp.parameters.recorder import ACTION_TOPICS, NOT_RECORDED
 from pbd_grasp.vocabulary import FORCE_CLOSURE, TablePose, stamp_ns
 
 NODES = CELL_NODES  # started in this order: the recorder first, so that it sees every topic from its first message
 BRIDGE = "foxglove_bridge"  # optional (--bridge): not waited for, never in the bag
 # rclpy's own topics: the recorder need not have joined them before the scenario starts.
-UNRECORDED_TOPICS = rf"/rosout|/parameter_events|{VIEWER_TOPICS}"
+UNRECORDED_TOPICS = rf"/rosout|/parameter_events|{NOT_RECORDED}"
 
 
 def recorder_namespace_params(namespace: str) -> dict:
@@ -41,7 +42,7 @@ def recorder_namespace_params(namespace: str) -> dict:
     if namespace == "/":
         return {}
     ns = re.escape(namespace)
-    return {"include_regex": f"{ns}/.*", "exclude_regex": f"{ns}{VIEWER_TOPICS}"}
+    return {"include_regex": f"{ns}/.*", "exclude_regex": f"{ns}{VIEWER_TOPICS}|{ACTION_TOPICS}"}
 
 
 @dataclass

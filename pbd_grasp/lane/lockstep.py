@@ -106,8 +106,9 @@ VIEWER_TOPICS = VIEWER_PREFIX + "/.*"  # a whole-name regex of every mirror (the
 
 
 def viewer_topic(topic: str) -> str:
-    """The viewers' mirror of a 1 kHz lane topic: /hand/joint_states -> /viewer/hand/joint_states."""
-    return VIEWER_PREFIX + topic
+    """The viewers' mirror of a 1 kHz lane topic: /hand/joint_states -> /viewer/hand/joint_states; a
+    relative name stays relative (hand/joint_states -> viewer/hand/joint_states: under the node's namespace)."""
+    return VIEWER_PREFIX + topic if topic.startswith("/") else f"{VIEWER_PREFIX[1:]}/{topic}"
 
 
 # What `Pacer.poll` and `Pacer.stepped` ask the node to do.

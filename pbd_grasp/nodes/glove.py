@@ -53,10 +53,10 @@ class GloveNode(CellNode):
         self._last_ns = -1
         self._count = 0
 
-        self.joint_pub = self.create_publisher(JointState, "/glove/joint_states", STREAM)
-        self.wrist_pub = self.create_publisher(PoseStamped, "/glove/tracker/wrist", STREAM)
-        self.truth_pub = self.create_publisher(HumanGrasp, "/glove/ground_truth", EVENTS)
-        self.create_service(StartDemonstration, "/glove/start_demonstration", self._on_start)
+        self.joint_pub = self.create_publisher(JointState, "glove/joint_states", STREAM)
+        self.wrist_pub = self.create_publisher(PoseStamped, "glove/tracker/wrist", STREAM)
+        self.truth_pub = self.create_publisher(HumanGrasp, "glove/ground_truth", EVENTS)
+        self.create_service(StartDemonstration, "~/start_demonstration", self._on_start)
         self.create_timer(1.0 / self.rate_hz, self._on_timer)
 
     def _apply(self, name: str, value) -> None:

@@ -53,9 +53,9 @@ class GraspClassifierNode(CellNode):
         self._wrist_stamps = StampGuard(self.p["max_stamp_jump_s"])  # the tracker's stream, like the glove's
         self._count = 0
         self._errors = RateLimitedLog(self.get_logger())
-        self.pub = self.create_publisher(HumanGrasp, "/grasp/human", LATCHED)
-        self.create_subscription(JointState, "/glove/joint_states", self._on_joints, reader(STREAM))
-        self.create_subscription(PoseStamped, "/glove/tracker/wrist", self._on_wrist, reader(STREAM))
+        self.pub = self.create_publisher(HumanGrasp, "grasp/human", LATCHED)
+        self.create_subscription(JointState, "glove/joint_states", self._on_joints, reader(STREAM))
+        self.create_subscription(PoseStamped, "glove/tracker/wrist", self._on_wrist, reader(STREAM))
 
     def _apply(self, name: str, value) -> None:
         if name == "max_stamp_jump_s":

@@ -29,9 +29,9 @@ class GraspMapperNode(CellNode):
         self.lookup = None
         self._apply("use_experience", self.p["use_experience"])
         self._count = 0
-        self.pub = self.create_publisher(GraspPlan, "/grasp/plan", LATCHED)
-        self.create_subscription(DemonstrationEvent, "/demo/event", self._on_event, EVENTS)
-        self.create_service(PlanGrasp, "/grasp_mapper/plan_grasp", self._on_request)
+        self.pub = self.create_publisher(GraspPlan, "grasp/plan", LATCHED)
+        self.create_subscription(DemonstrationEvent, "demo/event", self._on_event, EVENTS)
+        self.create_service(PlanGrasp, "~/plan_grasp", self._on_request)
 
     def _apply(self, name: str, value) -> None:
         """A dynamic parameter changed: the experience lookup is rebuilt for the next plan."""

@@ -84,25 +84,25 @@ class HandSimNode(CellNode):
         self.cell = SimEpisodes(self.sim, objects, pacer_settings(p), send_state=self._send_state,
                                 resend=self.state_out.republish, rejected=self._rejected,
                                 stepped=self._stepped, finished=self._publish_result, snapshot=self._snapshot)
-        self.episode_pub = self.create_publisher(GraspPlan, "/hand/episode", LATCHED)
-        self.result_pub = self.create_publisher(GraspResult, "/grasp/result", EVENTS)
-        self.image_pub = self.create_publisher(Image, "/camera/image_raw", CAMERA)
-        self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", CAMERA)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
-        self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", MARKERS)
-        self.create_subscription(ControllerStatus, "/controller/status", self._on_status, reader(STATUS))
+        self.episode_pub = self.create_publisher(GraspPlan, "hand/episode", LATCHED)
+        self.result_pub = self.create_publisher(GraspResult, "grasp/result", EVENTS)
+        self.image_pub = self.create_publisher(Image, "camera/image_raw", CAMERA)
+        self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", CAMERA)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", STATUS)
+        self.markers_pub = self.create_publisher(MarkerArray, "scene/markers", MARKERS)
+        self.create_subscription(ControllerStatus, "controller/status", self._on_status, reader(STATUS))
         self.cmd_sub = command_subscription(self, self._on_command)
-        self.serve(ResetScene, "/hand_sim/reset_scene", self._reset_scene)
-        self.serve(MoveObject, "/hand_sim/move_object", self._move_object)
-        self.serve(PlaceHand, "/hand_sim/place_hand", self._place_hand)
-        self.serve(ExecuteGrasp, "/hand_sim/execute_grasp", self._execute_grasp, "accepted")
+        self.serve(ResetScene, "~/reset_scene", self._reset_scene)
+        self.serve(MoveObject, "~/move_object", self._move_object)
+        self.serve(PlaceHand, "~/place_hand", self._place_hand)
+        self.serve(ExecuteGrasp, "~/execute_grasp", self._execute_grasp, "accepted")
         self._goal = None  # the running goal's ServerGoalHandle (None: idle, or an episode of the service)
         self._episode_done = Future()  # the running episode's EpisodeResult
         self._feedback = FeedbackBuffer()
         self._feedback_every = feedback_period_ticks()
         self._feedback_next = 0  # simulator tick of the next feedback
         # (the node keeps the server; each goal's execute callback is given when it is accepted)
-        ActionServer(self, ExecuteGraspAction, "/hand_sim/execute_grasp", self._goal_result,
+        ActionServer(self, ExecuteGraspAction, "~/execute_grasp", self._goal_result,
                      goal_callback=self._goal_request, handle_accepted_callback=self._goal_accepted,
                      cancel_callback=self._cancel_request, result_timeout=RESULT_KEEP_S)
         self._camera_timer = None

@@ -38,16 +38,16 @@ class HybridControllerNode(CellNode):
         super().__init__("hybrid_controller")
         self.p = declare(self, SCHEMA, self._apply)
         self.loop = ControllerEpisodes(ControllerParams.from_dict(self.p))
-        self.cmd_pub = self.create_publisher(HandCommand, "/hand/effort_command", LOCKSTEP)
-        self.cmd_mirror = ViewerMirror(self, HandCommand, "/hand/effort_command")
-        self.status_pub = self.create_publisher(ControllerStatus, "/controller/status", STATUS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS)
+        self.cmd_pub = self.create_publisher(HandCommand, "hand/effort_command", LOCKSTEP)
+        self.cmd_mirror = ViewerMirror(self, HandCommand, "hand/effort_command")
+        self.status_pub = self.create_publisher(ControllerStatus, "controller/status", STATUS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", STATUS)
         self.state_subs = (
-            self.create_subscription(JointState, "/hand/joint_states", self._on_joint_state_bytes, LOCKSTEP,
+            self.create_subscription(JointState, "hand/joint_states", self._on_joint_state_bytes, LOCKSTEP,
                                      raw=True),
-            self.create_subscription(TactileArray, "/hand/tactile", self._on_tactile_bytes, LOCKSTEP, raw=True))
-        self.plan_sub = self.create_subscription(GraspPlan, "/hand/episode", self._on_plan, LATCHED)
-        self.create_subscription(GraspResult, "/grasp/result", self._on_result, EVENTS)
+            self.create_subscription(TactileArray, "hand/tactile", self._on_tactile_bytes, LOCKSTEP, raw=True))
+        self.plan_sub = self.create_subscription(GraspPlan, "hand/episode", self._on_plan, LATCHED)
+        self.create_subscription(GraspResult, "grasp/result", self._on_result, EVENTS)
         self._status_timer = self.retimer(None, self.p["status_rate_hz"], self._publish_status)
         self.create_timer(min(0.01, self.loop.params.watchdog_s / 4), self._check_watchdog)
         self.get_logger().info("hybrid_controller ready (waiting for a plan on /hand/episode)")

@@ -62,16 +62,16 @@ class ObjectRecognizerNode(CellNode):
         self._pending: tuple[str, int] | None = None  # (phase, its stamp [ns])
         self._before = None
         self._human = HumanGrasp()
-        self.detections_pub = self.create_publisher(ObjectDetectionArray, "/objects/detections", LATCHED)
-        self.event_pub = self.create_publisher(DemonstrationEvent, "/demo/event", EVENTS)
-        self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", MARKERS)
+        self.detections_pub = self.create_publisher(ObjectDetectionArray, "objects/detections", LATCHED)
+        self.event_pub = self.create_publisher(DemonstrationEvent, "demo/event", EVENTS)
+        self.markers_pub = self.create_publisher(MarkerArray, "scene/markers", MARKERS)
         self._marker_stream = MarkerStream()
         self._before_markers: list = []
-        self.create_subscription(Image, "/camera/image_raw", self._on_image, reader(CAMERA))
-        self.create_subscription(CameraInfo, "/camera/camera_info", self._on_info, reader(CAMERA))
-        self.create_subscription(DemoPhase, "/demo/phase", self._on_phase, EVENTS)
-        self.create_subscription(HumanGrasp, "/grasp/human", self._on_human, LATCHED)
-        self.create_service(RecognizeObjects, "/object_recognizer/recognize", self._on_recognize)
+        self.create_subscription(Image, "camera/image_raw", self._on_image, reader(CAMERA))
+        self.create_subscription(CameraInfo, "camera/camera_info", self._on_info, reader(CAMERA))
+        self.create_subscription(DemoPhase, "demo/phase", self._on_phase, EVENTS)
+        self.create_subscription(HumanGrasp, "grasp/human", self._on_human, LATCHED)
+        self.create_service(RecognizeObjects, "~/recognize", self._on_recognize)
         self._info_checked = False
         self.get_logger().info(f"RFCH model {model_file}: {[o.name for o in self.recognizer.model.objects]}")
 

@@ -3,13 +3,16 @@ from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import Parameter, Schema
 
 COMPRESSIONS = ("zstd", "none")
+ACTION_TOPICS = r".*/_action/.*"  # an action's hidden status and feedback topics (ros2 bag leaves them out too)
+NOT_RECORDED = f"{VIEWER_TOPICS}|{ACTION_TOPICS}"  # the default exclude_regex
 
 SCHEMA = Schema("recorder", [
     Parameter("output", "", "bag folder to create (must not exist); '' = rosbag2_YYYY_MM_DD-HH_MM_SS here"),
     Parameter("topics", [""], "exact topic names to record (with include_regex: either); [''] = none listed"),
     Parameter("include_regex", "", "record topics whose whole name matches (ros2 bag record -e)"),
-    Parameter("exclude_regex", VIEWER_TOPICS, "never record topics whose whole name matches (ros2 bag record -x; "
-              "default: the viewers' 30 Hz mirrors of the 1 kHz topics)"),
+    Parameter("exclude_regex", NOT_RECORDED, "never record topics whose whole name matches (ros2 bag record -x; "
+              "default: the viewers' 30 Hz mirrors of the 1 kHz topics and actions' hidden topics: a grasp's "
+              "outcome is on /grasp/result)"),
     Parameter("max_bag_size", 0, "start a new .mcap file once one reaches this size; 0 = never split", "bytes",
               0, 2**62),
     Parameter("chunk_size", 1 << 20, "uncompressed MCAP chunk: the compression unit", "bytes", 1024, 1 << 30),

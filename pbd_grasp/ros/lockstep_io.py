@@ -196,11 +196,11 @@ class StatePublisher:
 
     def __init__(self, node, joint_names: Sequence[str] = JOINT_NAMES,
                  pad_names: Sequence[str] = PAD_NAMES) -> None:
-        self.clock_pub = node.create_publisher(Clock, "/clock", LOCKSTEP)
-        self.js_pub = node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
-        self.tac_pub = node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
-        self._mirrors = (ViewerMirror(node, Clock, "/clock"), ViewerMirror(node, JointState, "/hand/joint_states"),
-                         ViewerMirror(node, TactileArray, "/hand/tactile"))
+        self.clock_pub = node.create_publisher(Clock, "clock", LOCKSTEP)
+        self.js_pub = node.create_publisher(JointState, "hand/joint_states", LOCKSTEP)
+        self.tac_pub = node.create_publisher(TactileArray, "hand/tactile", LOCKSTEP)
+        self._mirrors = (ViewerMirror(node, Clock, "clock"), ViewerMirror(node, JointState, "hand/joint_states"),
+                         ViewerMirror(node, TactileArray, "hand/tactile"))
         self._clock = cdr.clock()
         self._js = cdr.joint_state(joint_names)
         self._tac = cdr.tactile(pad_names)
@@ -248,4 +248,4 @@ def command_subscription(node, callback: Callable):
     def read(data: bytes) -> None:
         callback(codec.unpack(data) or decode(data, HandCommand))
 
-    return node.create_subscription(HandCommand, "/hand/effort_command", read, LOCKSTEP, raw=True)
+    return node.create_subscription(HandCommand, "hand/effort_command", read, LOCKSTEP, raw=True)
