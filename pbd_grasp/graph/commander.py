@@ -45,7 +45,7 @@ from pbd_grasp.planning import experience
 from pbd_grasp.planning.mapping import APPROACH_COMMAND_LINE, APPROACH_DEFAULT, GraspMapping, PlannedGrasp
 from pbd_grasp.ros.grasp_action import ABORTED, SUCCEEDED
 from pbd_grasp.ros.messages import plan_message, table_pose_msg
-from pbd_grasp.ros.qos import EVENTS, LATCHED, STATUS, reader
+from pbd_grasp.ros.qos import EVENTS, LATCHED, STATUS, best_effort, reader
 from pbd_grasp.vocabulary import CANCELED, Approach, TablePose, stamp_ns
 
 EXECUTE_GRASP = "hand_sim/execute_grasp"  # the action (relative: under the commander's namespace)
@@ -129,7 +129,9 @@ class Commander:
         self._phase = node.create_publisher(DemoPhase, "demo/phase", EVENTS)
         self._grasp = ActionClient(node, ExecuteGrasp, EXECUTE_GRASP)
         self._hand_sim = node.resolve_service_name("hand_sim").lstrip("/").replace("/", ".")  # its logger name
-        self._log = self.client.collect(Log, "/rosout", EVENTS)
+        # best effort: a reliable reader of the cell's logs would ask for repairs, and with rmw_fastrtps a
+        # reliable reader stuck on repairs can cost its node its service answers (docs/DEVELOPING.md, QoS)
+        self._log = self.client.collect(Log, "/rosout", best_effort(100))
 
     def close(self) -> None:
         """Destroy the action client and, if this Commander made it, the GraphClient."""

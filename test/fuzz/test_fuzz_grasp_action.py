@@ -15,10 +15,10 @@ from rclpy.action import ActionClient
 from test_fuzz_hand_sim import PARAMS, base_reset, execute_expect, orange_plan
 
 from pbd_grasp.graph.client import GraphTimeout
-from pbd_grasp.vocabulary import CANCELED
+from pbd_grasp.vocabulary import CANCELED, DISCARDS
 
 SEED = fuzz_seed(31)
-COUNTS = {"goal": 90, "cancel": 120}
+COUNTS = {"goal": 280, "cancel": 330}
 ACTION = "/hand_sim/execute_grasp"
 ANSWER_S = 10.0  # a goal or cancel request unanswered this long is a hang [s]
 
@@ -42,14 +42,17 @@ def test_fuzz_grasp_action(launch_node, graph, tmp_path):
         return future.result()
 
     def cancel_and_check(handle, mutant) -> None:
-        """Cancel an accepted goal; its result must say canceled."""
+        """Cancel an accepted goal; its result must say canceled, or (the cancel not taken) the discard
+        outcome of an approach that ended the episode at acceptance."""
         future = handle.cancel_goal_async()
         graph.spin_until(future.done, ANSWER_S, "cancel response")
+        taken = bool(future.result().goals_canceling)
         result = handle.get_result_async()
         graph.spin_until(result.done, ANSWER_S, "result of a canceled goal")
         outcome = result.result().result.result.outcome
-        if outcome != CANCELED:
-            tally.fail("goal", "an accepted goal canceled at once did not end canceled", mutant, outcome)
+        if outcome != (CANCELED if taken else outcome if outcome in DISCARDS else CANCELED):
+            tally.fail("goal", "an accepted goal canceled at once did not end canceled", mutant,
+                       f"{outcome}, cancel {'taken' if taken else 'refused'}")
 
     deadline = Deadline()
     for mutant in Mutator(ExecuteGrasp.Goal(plan=orange_plan("fza", 200)), SEED).mutants(COUNTS["goal"]):

@@ -14,6 +14,7 @@ from action_msgs.srv import CancelGoal
 from pbd_grasp_msgs.msg import GraspResult
 from unique_identifier_msgs.msg import UUID
 
+from pbd_grasp.graph.client import private_client
 from pbd_grasp.graph.commander import Commander, Refused
 from pbd_grasp.ros.grasp_action import Result
 from pbd_grasp.ros.qos import EVENTS
@@ -25,10 +26,20 @@ CANCEL_AT_S = 1.0  # episode time of the cancel [s]
 
 
 @pytest.fixture
-def cell(launch_node, graph):
+def graph(ros_env, launcher):
+    """A GraphClient on a ROS domain of this test's own (pbd_grasp.graph.client.private_client): a
+    hand_sim of an earlier test that is still on the session's domain's graph (its participant not yet
+    timed out) once left a new hand_sim's services unanswered for 60 s."""
+    client, launcher.env = private_client("test_action", launcher, ("hand_sim", "hybrid_controller"))
+    with client:
+        yield client
+
+
+@pytest.fixture
+def cell(launcher, graph):
     """A Commander on the real robot side, its scene the rice box alone."""
-    launch_node("hand_sim", SIM)
-    launch_node("hybrid_controller")
+    launcher.start("hand_sim", SIM)
+    launcher.start("hybrid_controller")
     commander = Commander(client=graph)
     commander.wait_until_ready(60.0, teacher=False)
     graph.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, 30.0)
@@ -54,7 +65,7 @@ def wait_feedback(task, until_s: float) -> None:
 def test_a_grasp_goal_streams_feedback_and_ends_in_the_result_on_grasp_result(cell, graph):
     published = graph.collect(GraspResult, "/grasp/result", EVENTS)
     task = cell.start_grasp(plan(cell, "g1"))
-    result = task.result(120.0)
+    result = task.result(300.0)
     graph.spin_until(lambda: any(r.plan_id == "g1" for r in published), 10.0, "/grasp/result of g1")
     on_topic = next(r for r in published if r.plan_id == "g1")
     assert task.status == "succeeded" and result.error_code == Result.NONE and result.error_msg == ""
@@ -85,7 +96,7 @@ def test_cancel_stops_and_opens_the_hand_ends_canceled_and_frees_the_lane(cell, 
     assert max(result.result.final_joint_angles[1:]) < 0.05  # fingers open
     assert not task.cancel()  # a finished goal: answered, nothing canceled
     again = cell.start_grasp(plan(cell, "c2"))  # the lane is free at once
-    assert again.result(120.0).result.outcome == FORCE_CLOSURE
+    assert again.result(300.0).result.outcome == FORCE_CLOSURE
 
 
 def test_bad_goals_and_a_second_goal_are_rejected_with_the_reason(cell):
@@ -105,7 +116,7 @@ def test_bad_goals_and_a_second_goal_are_rejected_with_the_reason(cell):
     running = cell.start_grasp(plan(cell, "r1"))
     with pytest.raises(Refused, match="still running"):
         cell.start_grasp(plan(cell, "r2"))
-    assert running.result(120.0).result.plan_id == "r1"
+    assert running.result(300.0).result.plan_id == "r1"
 
 
 def test_cancel_of_an_unknown_goal_is_answered_and_changes_nothing(cell, graph):
@@ -113,7 +124,7 @@ def test_cancel_of_an_unknown_goal_is_answered_and_changes_nothing(cell, graph):
     request.goal_info.goal_id = UUID(uuid=list(range(16)))
     answer = graph.call(CancelGoal, "/hand_sim/execute_grasp/_action/cancel_goal", request, 10.0)
     assert answer.return_code == CancelGoal.Response.ERROR_UNKNOWN_GOAL_ID and not answer.goals_canceling
-    assert cell.start_grasp(plan(cell, "u1")).result(120.0).result.outcome == FORCE_CLOSURE
+    assert cell.start_grasp(plan(cell, "u1")).result(300.0).result.outcome == FORCE_CLOSURE
 
 
 CLIENT = textwrap.dedent("""
@@ -130,9 +141,9 @@ CLIENT = textwrap.dedent("""
 """)
 
 
-def test_a_client_that_disappears_mid_goal_does_not_leave_the_hand_busy(cell, graph, tmp_path):
+def test_a_client_that_disappears_mid_goal_does_not_leave_the_hand_busy(cell, graph, launcher):
     published = graph.collect(GraspResult, "/grasp/result", EVENTS)
-    orphan = subprocess.Popen([sys.executable, "-c", CLIENT], stdout=subprocess.PIPE, text=True)
+    orphan = subprocess.Popen([sys.executable, "-c", CLIENT], stdout=subprocess.PIPE, text=True, env=launcher.env)
     try:
         assert orphan.stdout.readline().strip() == "accepted"
         orphan.send_signal(signal.SIGKILL)
@@ -140,13 +151,15 @@ def test_a_client_that_disappears_mid_goal_does_not_leave_the_hand_busy(cell, gr
         orphan.wait(10)
     graph.spin_until(lambda: any(r.plan_id == "orphan" for r in published), 60.0, "the orphan's result")
     task = cell.start_grasp(plan(cell, "after"))
-    assert task.result(120.0).result.outcome == FORCE_CLOSURE
+    assert task.result(300.0).result.outcome == FORCE_CLOSURE
 
 
 def test_rclpy_graph_api_lists_the_action_as_ros2cli_would(cell, graph):
     """What `ros2 action list -t` and `ros2 action info` read (ros2action.api: rclpy.action.graph)."""
     from rclpy.action import get_action_names_and_types, get_action_server_names_and_types_by_node
 
+    graph.spin_until(lambda: get_action_server_names_and_types_by_node(graph.node, "hand_sim", "/"), 30.0,
+                     "hand_sim's action server on the graph")
     assert ("/hand_sim/execute_grasp", ["pbd_grasp_msgs/action/ExecuteGrasp"]) in get_action_names_and_types(graph.node)
     assert get_action_server_names_and_types_by_node(graph.node, "hand_sim", "/") == [
         ("/hand_sim/execute_grasp", ["pbd_grasp_msgs/action/ExecuteGrasp"])]

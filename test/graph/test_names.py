@@ -14,8 +14,11 @@ def test_a_namespace_moves_hand_sim_with_its_topics_services_and_action(launcher
     graph.wait_for_topics(["/cell2/hand/joint_states", "/cell2/grasp/result", "/cell2/clock"], 30.0)
     topics = {name for name, _ in graph.node.get_topic_names_and_types()}
     assert not {"/hand/joint_states", "/grasp/result", "/scene/markers"} & topics
+    graph.spin_until(lambda: "/cell2/hand_sim/execute_grasp" in dict(get_action_names_and_types(graph.node)), 30.0,
+                     "the action on the graph")  # its hidden topics and services are discovered one by one
     actions = dict(get_action_names_and_types(graph.node))
-    assert actions.get("/cell2/hand_sim/execute_grasp") == ["pbd_grasp_msgs/action/ExecuteGrasp"]
+    assert actions["/cell2/hand_sim/execute_grasp"] == ["pbd_grasp_msgs/action/ExecuteGrasp"]
+
 
 
 def test_a_remap_renames_one_topic_of_one_node(launch_node, graph):
