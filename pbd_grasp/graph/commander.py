@@ -182,21 +182,20 @@ class Commander:
         return answer.message
 
     # ------------------------------------------------------------------ the teacher
-    def wait_for_phase_readers(self, timeout_s: float) -> None:
-        """Until object_recognizer subscribes to demo/phase and this publisher has matched at least the
-        cell's readers of it (object_recognizer, recorders): a phase published before is lost
-        (volatile), and the recognizer's services are up before its subscriptions."""
-        node, topic = self.client.node, self.name("demo/phase")
-
-        client = self.client
+    def wait_for_phase_readers(self, timeout_s: float, recognizers: tuple[str, ...] = ("object_recognizer",)) -> None:
+        """Until the object recognizer (nodes `recognizers` of this namespace: the cell's, or a user's that
+        fills the role) subscribes to demo/phase and this publisher has matched at least the cell's
+        readers of it (recognizer, recorders): a phase published before is lost (volatile), and the
+        recognizer's services are up before its subscriptions (it loads its model in between)."""
+        node, topic, client = self.client.node, self.name("demo/phase"), self.client
 
         def matched() -> bool:
             cells = [r for r in node.get_subscriptions_info_by_topic(topic)
-                     if any(client.ours(r, name) for name in ("object_recognizer",) + RECORDER_NODES)]
-            return any(r.node_name == "object_recognizer" for r in cells) and \
+                     if any(client.ours(r, name) for name in recognizers + RECORDER_NODES)]
+            return any(r.node_name in recognizers for r in cells) and \
                 self._phase.get_subscription_count() >= len(cells)
 
-        self.client.spin_until(matched, timeout_s, f"object_recognizer's subscription to {topic}")
+        self.client.spin_until(matched, timeout_s, f"{', '.join(recognizers)}'s subscription to {topic}")
 
     def show_scene(self, phase: str, timeout_s: float = REQUEST_S):
         """Announce that the scene has reached `phase` (DemoPhase.BEFORE or AFTER) now; returns the

@@ -24,6 +24,7 @@ from pbd_grasp_msgs.msg import DemoPhase
 from pbd_grasp.graph.client import CellRunning, GraphClient
 from pbd_grasp.graph.commander import Commander
 from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -59,8 +60,11 @@ class DemoOptions:
     progress: Callable[[str], None] = print
     alarm: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True)  # a node died
     bridge: bool = False  # also run foxglove_bridge (the live view in the Foxglove app)
-    # Nodes that run on another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): waited for, not started.
-    remote: tuple[str, ...] = ()
+    # Roles (pbd_grasp.graph.roles) filled by nodes not started here: a user's own, or the cell's run on
+    # another host (`pbd-grasp nodes` there, same ROS_DOMAIN_ID): their contracts are waited for.
+    external: tuple[str, ...] = ()
+    # The user's parameter overlay (pbd_grasp.parameters.overlay, --params-file): {node: {name: value}}.
+    params: dict[str, dict] = field(default_factory=dict)
     namespace: str = "/"  # the cell's ROS namespace (--namespace)
 
 
@@ -87,6 +91,7 @@ class DemoReport:
     bag: str = ""
     wall_time_s: float = 0.0
     step_times_s: dict[str, float] = field(default_factory=dict)
+    external: dict[str, list[str]] = field(default_factory=dict)  # role -> the nodes that provided it
 
     def timed(self, step: str, start: float) -> None:
         """Record the wall time of `step`, which began at time.monotonic() == start."""
@@ -178,8 +183,12 @@ def execute(cell: Commander, config: dict, event, report: DemoReport, say: Calla
         f"({result.wall_time:.1f} s wall)")
 
 
+# The parameters the demo sets per run (node_parameters): a --params-file may not set them.
+PER_RUN = {"recorder": ("output",), "hand_sim": ("realtime", "snapshot_dir")}
+
+
 def node_parameters(node: str, opts: DemoOptions, bag_dir: Path, snapshot_dir: Path) -> dict:
-    """Per-run parameter overrides on top of config/<node>.yaml."""
+    """Per-run parameter overrides on top of config/<node>.yaml (and the user's overlay): PER_RUN."""
     if node == "recorder":
         return {"output": str(bag_dir)} | recorder_namespace_params(opts.namespace)
     if node == "hand_sim":
@@ -210,30 +219,34 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     launcher = Launcher(out / "logs", namespace=opts.namespace)
     cell = Commander(client=GraphClient("pbd_demo", watch=ProcessWatch(launcher), namespace=opts.namespace))
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
-    here = tuple(n for n in wanted if n not in opts.remote)
+    here = tuple(n for n in wanted if n not in opts.external)
+    external = tuple(n for n in wanted if n in opts.external)
     try:
         cell.client.refuse_other_cell(here)
         t = time.monotonic()
         for node in here:
-            params = node_parameters(node, opts, bag_dir, out)
+            params = opts.params.get(node, {}) | node_parameters(node, opts, bag_dir, out)
             if node == "recorder":
                 params |= recorder_params or {}
             launcher.start(node, params)
         if opts.bridge:
-            launcher.start(BRIDGE)
+            launcher.start(BRIDGE, opts.params.get(BRIDGE))
             opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "
                           "(layout config/foxglove_layout.json)")
         up_s = config["timeouts_s"]["graph_up"]
-        if opts.remote:
-            opts.progress(f"[1/6] waiting for {', '.join(opts.remote)} on other hosts")
-            cell.client.wait_for_nodes(opts.remote, up_s)
+        if external:
+            opts.progress(f"[1/6] waiting for the contracts of {', '.join(external)} (docs/contracts.md): "
+                          "nodes not started here")
+            report.external = wait_for_roles(cell.client, external, here, up_s)
+            opts.progress("[1/6] " + "; ".join(f"{role} is node {', '.join(nodes)}"
+                                               for role, nodes in report.external.items()))
         cell.wait_until_ready(up_s)
         cell.client.wait_for_topics([cell.name("hand/joint_states"), cell.name("glove/joint_states")], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or \
             recorder_namespace_params(opts.namespace).get("exclude_regex", UNRECORDED_TOPICS)
         cell.client.wait_for_subscriber("recorder", not_recorded, up_s)
         cell.client.refuse_twins(NODES)
-        cell.wait_for_phase_readers(up_s)
+        cell.wait_for_phase_readers(up_s, tuple(report.external.get("object_recognizer", ("object_recognizer",))))
         report.step_times_s["graph_up"] = round(time.monotonic() - t, 3)
         opts.progress(f"[1/6] graph up: {len(launcher.processes)} node processes in "
                       f"{report.step_times_s['graph_up']:.1f} s")

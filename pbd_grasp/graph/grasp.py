@@ -3,9 +3,10 @@
 `execute(plan)` starts both executables in a ROS domain of their own, sets hand_sim's scene to the plan's
 object, asks hand_sim to execute the GraspPlan (place the hand on the approach, precision: retract, then
 lockstep control for the plan's duration) and returns a summary of the GraspResult and the controller's
-last status. Either node may run on another host instead (`remote`, started there with `pbd-grasp
-nodes`): then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
-settings) and the lockstep loop runs over the network. With `bag`, a
+last status. Either role may be filled by a node not started here (`external`: a user's own controller, or
+the cell's node on another host, `pbd-grasp nodes` there), waited for by its contract (pbd_grasp.graph.roles):
+then the domain is the shared one (`--domain-id` or ROS_DOMAIN_ID, the environment's discovery
+settings), and the lockstep loop may run over the network. With `bag`, a
 recorder records every topic of the grasp (the 3-D scene on /scene/markers included) into that folder.
 A recorder started before (same domain: `--domain-id`) records the whole episode too: the episode
 starts once every recorder on the graph subscribes to the episode's topics (at most RECORDER_S).
@@ -17,51 +18,60 @@ import tempfile
 import time
 from pathlib import Path
 
-from pbd_grasp.graph.client import private_client, shared_client
+from pbd_grasp.graph.client import START_S, private_client, shared_client
 from pbd_grasp.graph.commander import Commander, Refused
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, recorder_namespace_params, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
+from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.ros.messages import table_pose
 from pbd_grasp.vocabulary import stamp_s
 
 NODES = SIDES["robot"]
-START_S = 60.0  # node processes up and matched [s]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
 RECORDER_S = 5.0  # longest wait for recorders on the graph to subscribe to the episode's topics [s]
-MATCH_SETTLE_S = 0.5  # then until hand_sim's and the controller's publishers have matched them [s]
+# Then until hand_sim's and the controller's writers have matched them [s]: a match is known only to the
+# writer's own process (pbd_grasp.ros.matching), not to this client, so this one wait stays a sleep.
+MATCH_SETTLE_S = 0.5
+# The parameters `execute` sets per grasp: a --params-file may not set them.
+PER_RUN = {"recorder": ("output",), "hybrid_controller": ("episode_log_dir",),
+           "hand_sim": ("object_names", "realtime", "object_poses", "variant", "camera_rate_hz", "snapshot_dir")}
 EPISODE_TOPICS = ("hand/joint_states", "hand/tactile", "clock", "hand/effort_command", "hand/episode",
                   "grasp/result", "controller/status")  # relative: under the cell's namespace
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
-            bag: Path | None = None, remote: tuple[str, ...] = (), namespace: str = "/") -> dict:
+            bag: Path | None = None, external: tuple[str, ...] = (), params: dict | None = None,
+            namespace: str = "/") -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
-    per-tick log, <log_dir>/<plan_id>.npz; None when the controller runs elsewhere). remote: nodes of
-    NODES that run on another host (not started here; `realtime` and `snapshot` need hand_sim here);
-    namespace: the cell's ROS namespace."""
-    here = tuple(n for n in NODES if n not in remote)
-    if "hand_sim" in remote and (realtime or snapshot):
-        raise ValueError("hand_sim runs on another host: --realtime and --snapshot need it here "
+    per-tick log, <log_dir>/<plan_id>.npz; None when the controller is not started here) and 'external'
+    ({role: the nodes that provided it}). external: roles of NODES filled by nodes not started here
+    (`realtime` and `snapshot` need hand_sim here). params: {node: parameters} over config/<node>.yaml (a
+    checked --params-file, pbd_grasp.parameters.overlay; PER_RUN are this function's own). namespace: the
+    cell's ROS namespace. The grasp runs as an ExecuteGrasp goal of pbd_grasp.graph.commander."""
+    here = tuple(n for n in NODES if n not in external)
+    if "hand_sim" in external and (realtime or snapshot):
+        raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
                          "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
     snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
     with Launcher(log_dir, namespace=namespace) as launcher:
-        if remote:
+        if external:
             client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id, namespace)
-            where = f"{', '.join(remote)} on other hosts, {discovery(launcher.env)}"
+            where = f"{', '.join(external)} not started here, {discovery(launcher.env)}"
         else:
             client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id, namespace=namespace)
             where = "localhost"
         with client:
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
-            result, status = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress,
-                                    bag, here)
+            result, status, providers = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s,
+                                               progress, bag, here, params or {})
             stop_recorder_last(launcher)
     out = summary(result, status, time.perf_counter() - wall_start)
+    out["external"] = providers
     if bag:
         out["bag"] = str(bag)
     out["logs"], out["domain_id"] = str(log_dir), domain
@@ -75,9 +85,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     return out
 
 
-def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here):
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, params):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
-    `plan`; (its GraspResult, the controller's statuses of it)."""
+    `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes})."""
     cell = Commander(client=client)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                   "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
@@ -85,23 +95,28 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if snapshot_dir:
         sim_params["snapshot_dir"] = str(snapshot_dir)
     if bag:
-        launcher.start("recorder", {"output": str(bag)} | recorder_namespace_params(launcher.namespace))
+        launcher.start("recorder", params.get("recorder", {}) | {"output": str(bag)}
+                       | recorder_namespace_params(launcher.namespace))
     if "hand_sim" in here:
-        launcher.start("hand_sim", sim_params)
+        launcher.start("hand_sim", params.get("hand_sim", {}) | sim_params)
     if "hybrid_controller" in here:
-        launcher.start("hybrid_controller", {"episode_log_dir": str(log_dir)})
+        launcher.start("hybrid_controller", params.get("hybrid_controller", {}) | {"episode_log_dir": str(log_dir)})
     waiting = [n for n in NODES if n not in here]
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
-    client.wait_for_nodes(NODES, START_S)
+    client.wait_for_nodes(here, START_S)
+    providers = wait_for_roles(client, waiting, [p.name for p in launcher.processes], START_S)
     cell.wait_until_ready(START_S, teacher=False)
-    client.wait_for_topics([cell.name("hand/effort_command"), cell.name("controller/status")], START_S)
+    client.wait_for_topics([cell.name("hand/effort_command")] + ([cell.name("controller/status")]
+                                                                 if "hybrid_controller" in here else []), START_S)
     client.wait_for_subscribers({cell.name("hand/episode"): 1, cell.name("hand/joint_states"): 1}, START_S)
     if bag:
         client.wait_for_subscriber("recorder", recorder_namespace_params(launcher.namespace).get(
             "exclude_regex", UNRECORDED_TOPICS), START_S)
     client.refuse_twins(NODES)
-    recorders = client.wait_for_recorders([cell.name(t) for t in EPISODE_TOPICS], RECORDER_S)
+    published = [cell.name(t) for t in EPISODE_TOPICS
+                 if client.node.count_publishers(cell.name(t))]  # a user's controller: status or not
+    recorders = client.wait_for_recorders(published, RECORDER_S)
     for recorder, left in recorders.items():
         if left:
             progress(f"grasp: recorder '{recorder}' does not record {sorted(left)}")
@@ -115,7 +130,7 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     except Refused as exc:
         raise ValueError(str(exc)) from None
     client.spin_for(STATUS_TAIL_S)
-    return result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id]
+    return result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id], providers
 
 
 def summary(result, status: list, wall_s: float) -> dict:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from pbd_grasp.viz.plots import plot_grasp_log
-from pbd_grasp.vocabulary import ACTUATED_JOINTS, stamp_ns
+from pbd_grasp.vocabulary import ACTUATED_JOINTS, S_PER_NS, stamp_ns
 
 
 def open_bag(bag: Path):
@@ -60,30 +60,40 @@ def grasp_log(bag: Path, namespace: str = "/") -> dict[str, np.ndarray]:
     stamps = sorted(set(joints) & set(pads))
     status.sort()
     return {
-        "time_s": np.array(stamps, dtype=float) * 1e-9,
+        "time_s": np.array(stamps, dtype=float) * S_PER_NS,
         "q_rad": np.array([joints[s] for s in stamps]).reshape(-1, 4),
         "tactile_n": np.array([pads[s] for s in stamps]).reshape(-1, 3),
-        "status_time_s": np.array([s[0] for s in status], dtype=float) * 1e-9,
+        "status_time_s": np.array([s[0] for s in status], dtype=float) * S_PER_NS,
         "grasp_force_n": np.array([s[1] for s in status], dtype=float),
         "force_setpoint_n": np.array([s[2] for s in status], dtype=float),
     }
+
+
+def plot_bag(bag: Path, path: Path, title: str, namespace: str = "/") -> Path | None:
+    """The Fig.-7-style plot of the bag's grasp episodes (`grasp_log` of the cell in `namespace`; the
+    closure force and its set-point when the bag has its controller/status) into `path`; None when the
+    bag has no episode."""
+    log = grasp_log(bag, namespace)
+    t = log["time_s"]
+    if not len(t):
+        return None
+    status = len(log["status_time_s"])
+    force = np.interp(t, log["status_time_s"], log["grasp_force_n"]) if status else None
+    setpoint = np.interp(t, log["status_time_s"], log["force_setpoint_n"]) if status else None
+    return plot_grasp_log(path, t, log["q_rad"], log["tactile_n"], force, setpoint, title=title)
 
 
 def write_outputs(bag: Path, out: Path, plan_id: str = "", namespace: str = "/") -> dict[str, str]:
     """Write out/grasp_log.png (Fig. 7 style) and out/topic_counts.json; returns their paths by name,
     with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when it exists."""
     out = Path(out)
-    log = grasp_log(bag, namespace)
     outputs = {}
     counts_path = out / "topic_counts.json"
     counts_path.write_text(json.dumps(topic_counts(bag), indent=1, sort_keys=True))
     outputs["topic_counts"] = str(counts_path)
-    if len(log["time_s"]):
-        t = log["time_s"]
-        force = np.interp(t, log["status_time_s"], log["grasp_force_n"]) if len(log["status_time_s"]) else None
-        setpoint = np.interp(t, log["status_time_s"], log["force_setpoint_n"]) if len(log["status_time_s"]) else None
-        outputs["grasp_log"] = str(plot_grasp_log(out / "grasp_log.png", t, log["q_rad"], log["tactile_n"],
-                                                  force, setpoint, title="robot grasp (from the bag)"))
+    plot = plot_bag(bag, out / "grasp_log.png", "robot grasp (from the bag)", namespace)
+    if plot is not None:
+        outputs["grasp_log"] = str(plot)
     snapshot = out / f"{plan_id}.png"
     if plan_id and snapshot.is_file():
         outputs["final_grasp"] = str(snapshot)
