@@ -24,5 +24,6 @@ def test_a_namespace_moves_hand_sim_with_its_topics_services_and_action(launcher
 def test_a_remap_renames_one_topic_of_one_node(launch_node, graph):
     launch_node("hand_sim", SIM, extra_args=["--ros-args", "-r", "hand/tactile:=hand/pads"])
     graph.wait_for_topics(["/hand/pads", "/hand/joint_states"], 30.0)
+    graph.wait_for_nodes(["hand_sim"], 30.0)
     publishers = {name for name, _ in graph.node.get_publisher_names_and_types_by_node("hand_sim", "/")}
     assert "/hand/pads" in publishers and "/hand/tactile" not in publishers
