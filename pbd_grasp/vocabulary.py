@@ -65,6 +65,9 @@ SIMULATION_ERROR = "simulation_error"
 DISCARDED_TABLE = "discarded_table"
 DISCARDED_REACH = "discarded_reach"
 OUTCOMES = (FORCE_CLOSURE, FAILED, SIMULATION_ERROR, DISCARDED_TABLE, DISCARDED_REACH)
+# An episode of the node graph whose controller stopped answering (hand_sim's GraspResult only: a sweep
+# steps its controller in process and never stores it).
+CONTROLLER_LOST = "controller_lost"
 DISCARDS = (DISCARDED_TABLE, DISCARDED_REACH)
 # An episode on the graph can also end because a client canceled its goal (never in a sweep, so never
 # in the experience database, whose outcome column keeps OUTCOMES).

@@ -37,6 +37,10 @@ def register(subparsers) -> None:
     parser.add_argument("--external", action="append", default=[], metavar="ROLE[,ROLE]",
                         help=EXTERNAL_HELP.format(roles=", ".join(ROLES)))
     parser.add_argument("--remote", nargs="+", default=[], metavar="NODE", help=REMOTE_HELP)
+    parser.add_argument("--domain-id", type=_args.domain_id,
+                        help="ROS_DOMAIN_ID of the started nodes (default: a private random one with localhost "
+                             "discovery, printed; with --external: the environment's ROS_DOMAIN_ID and "
+                             "discovery); docs/exposure.md")
     parser.add_argument("--out", type=_args.out_dir, default=None, help="output folder (default out/demo-<time>)")
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
@@ -85,7 +89,8 @@ def run(args) -> int:
     opts = DemoOptions(object_name=args.object_name, grasp_type=args.grasp_type, demonstrator=args.demonstrator,
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
-                       bridge=args.bridge, external=args.external, params=args.params, namespace=args.namespace)
+                       bridge=args.bridge, external=args.external, params=args.params, domain_id=args.domain_id,
+                       namespace=args.namespace)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

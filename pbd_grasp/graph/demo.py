@@ -21,10 +21,11 @@ from typing import Callable
 import yaml
 from pbd_grasp_msgs.msg import DemoPhase
 
-from pbd_grasp.graph.client import CellRunning, GraphClient
+from pbd_grasp.graph.client import CellRunning, private_client, shared_client
 from pbd_grasp.graph.commander import Commander
-from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, ProcessWatch
+from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, discovery
 from pbd_grasp.graph.roles import wait_for_roles
+from pbd_grasp.infra import safefile
 from pbd_grasp.infra.resources import config_path
 from pbd_grasp.lane.lockstep import VIEWER_TOPICS
 from pbd_grasp.parameters import schema_of
@@ -65,6 +66,8 @@ class DemoOptions:
     external: tuple[str, ...] = ()
     # The user's parameter overlay (pbd_grasp.parameters.overlay, --params-file): {node: {name: value}}.
     params: dict[str, dict] = field(default_factory=dict)
+    # ROS_DOMAIN_ID of the nodes: None = a private random one (with external roles: the environment's)
+    domain_id: int | None = None
     namespace: str = "/"  # the cell's ROS namespace (--namespace)
 
 
@@ -115,6 +118,19 @@ def _pose_tuple(pose) -> tuple[float, float, float]:
 def _table_pose(pose: dict) -> TablePose:
     """The TablePose of a config/demo.yaml pose {x, y, phi}."""
     return TablePose(float(pose["x"]), float(pose["y"]), float(pose.get("phi", 0.0)))
+
+
+def connect(launcher: Launcher, here: tuple[str, ...], external: tuple[str, ...], domain_id: int | None,
+            namespace: str) -> Commander:
+    """The demo's Commander: nodes `here` to start in a private domain (`domain_id` or a random free one,
+    localhost discovery, like `pbd-grasp grasp`); with `external` roles, in the shared one (`domain_id`
+    or the environment's ROS_DOMAIN_ID and discovery); all in `namespace`. Sets `launcher.env` for the
+    nodes; raises CellRunning as the clients do."""
+    if external:
+        client, launcher.env = shared_client("pbd_demo", launcher, here, domain_id, namespace)
+    else:
+        client, launcher.env = private_client("pbd_demo", launcher, here, domain_id, namespace=namespace)
+    return Commander(client=client)
 
 
 def teach(cell: Commander, config: dict, opts: DemoOptions, report: DemoReport):
@@ -209,20 +225,22 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
     opts.demonstrator = defaults["demonstrator"] if opts.demonstrator is None else opts.demonstrator
     opts.seed = defaults["seed"] if opts.seed is None else opts.seed
     out = Path(opts.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    safefile.folder(out)
     bag_dir = out / "bag"
     if bag_dir.exists():
         raise FileExistsError(f"{bag_dir} exists: choose another --out or remove it")
     report.bag = str(bag_dir)
     started = time.monotonic()
     refused = False
-    launcher = Launcher(out / "logs", namespace=opts.namespace)
-    cell = Commander(client=GraphClient("pbd_demo", watch=ProcessWatch(launcher), namespace=opts.namespace))
+    launcher = Launcher(out / "logs", root=out, namespace=opts.namespace)
     wanted = NODES if execute_grasp else tuple(n for n in NODES if n != "hybrid_controller")
     here = tuple(n for n in wanted if n not in opts.external)
     external = tuple(n for n in wanted if n in opts.external)
+    cell = connect(launcher, here, external, opts.domain_id, opts.namespace)
+    where = f"{', '.join(external)} not started here, {discovery(launcher.env)}" if external else "localhost"
+    opts.progress(f"demo: node processes in ROS_DOMAIN_ID={cell.client.context.get_domain_id()} ({where}); "
+                  f"logs in {launcher.log_dir}")
     try:
-        cell.client.refuse_other_cell(here)
         t = time.monotonic()
         for node in here:
             params = opts.params.get(node, {}) | node_parameters(node, opts, bag_dir, out)
@@ -240,6 +258,7 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
             report.external = wait_for_roles(cell.client, external, here, up_s)
             opts.progress("[1/6] " + "; ".join(f"{role} is node {', '.join(nodes)}"
                                                for role, nodes in report.external.items()))
+            cell.client.watch_remote(n for nodes in report.external.values() for n in nodes)
         cell.wait_until_ready(up_s)
         cell.client.wait_for_topics([cell.name("hand/joint_states"), cell.name("glove/joint_states")], up_s)
         not_recorded = (recorder_params or {}).get("exclude_regex") or \
@@ -277,8 +296,8 @@ def bridge_port() -> int:
 def stop_recorder_last(launcher: Launcher) -> None:
     """Stop every node, the recorder last, so that the bag holds every message the others sent."""
     recorder = [p for p in launcher.processes if p.name == "recorder"]
-    others = Launcher(launcher.log_dir, processes=[p for p in launcher.processes if p.name != "recorder"],
-                      namespace=launcher.namespace)
+    others = Launcher(launcher.log_dir, root=launcher.root,
+                      processes=[p for p in launcher.processes if p.name != "recorder"], namespace=launcher.namespace)
     others.stop_all()
     for process in recorder:
         launcher.stop(process, timeout_s=15.0)

@@ -13,7 +13,6 @@ starts once every recorder on the graph subscribes to the episode's topics (at m
 """
 from __future__ import annotations
 
-import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -23,8 +22,9 @@ from pbd_grasp.graph.commander import Commander, Refused
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, recorder_namespace_params, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery
 from pbd_grasp.graph.roles import wait_for_roles
+from pbd_grasp.infra import safefile
 from pbd_grasp.ros.messages import table_pose
-from pbd_grasp.vocabulary import stamp_s
+from pbd_grasp.vocabulary import CONTROLLER_LOST, stamp_s
 
 NODES = SIDES["robot"]
 STATUS_TAIL_S = 1.0  # after the result, the controller's last status of the episode [s]
@@ -54,7 +54,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     if "hand_sim" in external and (realtime or snapshot):
         raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
                          "(start it there with realtime:=true / snapshot_dir:=DIR instead)")
-    snapshot_dir = Path(tempfile.mkdtemp(prefix="pbd_grasp_snap_")) if snapshot else None
+    # hand_sim's snapshot folder: removed on every exit path (TemporaryDirectory's finalizer on an exception)
+    snapshot_tmp = tempfile.TemporaryDirectory(prefix="pbd_grasp_snap_") if snapshot else None
+    snapshot_dir = Path(snapshot_tmp.name) if snapshot_tmp else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
     with Launcher(log_dir, namespace=namespace) as launcher:
@@ -78,8 +80,9 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     if snapshot and snapshot_dir:
         made = snapshot_dir / f"{plan.plan_id}.png"
         if made.is_file():
-            shutil.move(str(made), snapshot)
+            safefile.write(snapshot, made.read_bytes())  # never through a link at the named path
             out["snapshot"] = str(snapshot)
+        snapshot_tmp.cleanup()
     episode_log = log_dir / f"{plan.plan_id}.npz"
     out["episode_log"] = str(episode_log) if episode_log.is_file() else None
     return out
@@ -106,6 +109,7 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
     client.wait_for_nodes(here, START_S)
     providers = wait_for_roles(client, waiting, [p.name for p in launcher.processes], START_S)
+    client.watch_remote(n for nodes in providers.values() for n in nodes)
     cell.wait_until_ready(START_S, teacher=False)
     client.wait_for_topics([cell.name("hand/effort_command")] + ([cell.name("controller/status")]
                                                                  if "hybrid_controller" in here else []), START_S)
@@ -136,8 +140,9 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
 def summary(result, status: list, wall_s: float) -> dict:
     """The printed fields: the GraspResult's (grasp_force_n = the simulator's sum of the hand-object
     contact normal forces) and the controller's last status (its grasp_force_n = the filtered pad
-    force the law controls), with the range of the latter after 3 s of simulated time."""
-    last = status[-1] if status else None
+    force the law controls), with the range of the latter after 3 s of simulated time. A controller that
+    stopped answering (CONTROLLER_LOST) is quoted by nothing: its last status predates the episode's end."""
+    last = status[-1] if status and result.outcome != CONTROLLER_LOST else None
     late = [s.grasp_force for s in status if stamp_s(s.header.stamp) >= 3.0]
     return {
         "outcome": result.outcome, "message": result.message, "plan_id": result.plan_id,

@@ -8,6 +8,7 @@ node processes a ROS domain of their own on this machine, `shared_domain` one th
 """
 from __future__ import annotations
 
+import json
 import os
 import random
 import shutil
@@ -17,7 +18,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pbd_grasp.infra import procfs
+from pbd_grasp.infra import procfs, safefile
 from pbd_grasp.infra.resources import config_path, share_dir
 
 
@@ -28,6 +29,16 @@ class NodeDied(RuntimeError):
         self.name, self.returncode, self.last_lines = name, returncode, last_lines
         state = "hangs" if returncode is None else f"exited with code {returncode}"
         super().__init__(f"node '{name}' {state}; its last log lines:\n{last_lines}")
+
+
+class RemoteNodeLost(NodeDied):
+    """A node on another host that the command relies on left the ROS graph (its process ended, or its
+    host is unreachable for its discovery lease)."""
+
+    def __init__(self, name: str, domain_id: int):
+        self.name, self.returncode, self.last_lines = name, None, ""
+        RuntimeError.__init__(self, f"node '{name}' (on another host) left the ROS graph of ROS_DOMAIN_ID="
+                                    f"{domain_id}: it ended or its host is unreachable")
 
 
 # The prefix that ends a started process with SIGTERM when its launcher dies ([] without setpriv).
@@ -44,10 +55,19 @@ def find_executable(node: str) -> str:
     raise FileNotFoundError(f"no executable for node '{node}' on PATH; run `make setup` and `. ./env.sh`")
 
 
+def _yaml_string(value: str) -> str:
+    """`value` as one double-quoted YAML scalar (a JSON string is one; non-ASCII characters as they are)."""
+    return json.dumps(value, ensure_ascii=False)
+
+
 def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None,
                   namespace: str = "/") -> list[str]:
     """`--ros-args` for a node: its namespace (`-r __ns:=`, unless "/"), its config YAML (when present)
-    then `-p name:=value` overrides."""
+    then `-p name:=value` overrides.
+
+    rcl parses each value as YAML: strings (a user's path) go as double-quoted YAML scalars (JSON's
+    escapes), so no character changes their meaning (` #` began a comment, `: ` a mapping, a newline or a
+    quote broke the parse, digits became a number)."""
     args = ["--ros-args"] + (["-r", f"__ns:={namespace}"] if namespace != "/" else [])
     file = Path(params_file) if params_file else config_path(node)
     if file.is_file():
@@ -56,9 +76,9 @@ def ros_arguments(node: str, params: dict | None = None, params_file: str | Path
         if isinstance(value, bool):
             text = "true" if value else "false"
         elif isinstance(value, (list, tuple)):
-            text = "[" + ",".join(repr(v) if isinstance(v, str) else str(v) for v in value) + "]"
-        elif value == "":
-            text = "''"  # rcl needs an explicit empty YAML string
+            text = "[" + ",".join(_yaml_string(v) if isinstance(v, str) else str(v) for v in value) + "]"
+        elif isinstance(value, str):
+            text = _yaml_string(value)
         else:
             text = str(value)
         args += ["-p", f"{key}:={text}"]
@@ -93,11 +113,13 @@ class Launcher:
     log_dir: Path
     env: dict[str, str] | None = None
     processes: list[NodeProcess] = field(default_factory=list)
+    root: Path | None = None  # the folder the user named that holds log_dir (default: log_dir itself)
     namespace: str = "/"  # the ROS namespace of the nodes it starts (the cell's)
 
     def __post_init__(self):
         self.log_dir = Path(self.log_dir)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.root = Path(self.root) if self.root is not None else self.log_dir
+        safefile.folder(self.log_dir, self.root)  # never through a planted link (logs -> elsewhere)
 
     def start(
         self,
@@ -123,7 +145,7 @@ class Launcher:
         env.setdefault("PYTHONUNBUFFERED", "1")
         env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(config_path("fastdds.xml")))  # 50 ms heartbeats
         env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
-        with open(log_path, "wb") as log:
+        with safefile.create(log_path, root=self.root, replace=True) as log:
             popen = subprocess.Popen(
                 [*PARENT_DEATH_SIGNAL, *command], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=env, start_new_session=True,

@@ -24,6 +24,7 @@ from pbd_grasp.planning.mapping import PlannedGrasp
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import (
     CANCELED,
+    CONTROLLER_LOST,
     FAILED,
     HAND_DOF_NAMES,
     IDLE,
@@ -46,22 +47,8 @@ def command_order(names) -> tuple[int, ...] | None:
     return tuple(names.index(n) for n in HAND_DOF_NAMES)
 
 
-def check_snapshot_dir(folder: str) -> None:
-    """ValueError unless `folder` ('' = no snapshots) is a folder grasp snapshots can be written to
-    (created if missing)."""
-    if folder:
-        try:
-            Path(folder).mkdir(parents=True, exist_ok=True)
-            probe = Path(folder) / ".hand_sim_write_test"
-            probe.touch()
-            probe.unlink()
-        except OSError as exc:
-            raise ValueError(f"parameter 'snapshot_dir' {folder!r} is not a writable folder: {exc}") from None
-
-
 def save_snapshot(sim, folder: str, plan_id: str) -> None:
     """Write the simulator's side view of the grasp (HandSimulator.snapshot) to folder/<plan_id>.png."""
-    Path(folder).mkdir(parents=True, exist_ok=True)
     sim.snapshot_png(Path(folder) / f"{limits.file_stem(plan_id, 'grasp')}.png")
 
 
@@ -97,6 +84,7 @@ class SimEpisodes:
         self._torque = np.zeros(4)
         self._wall = 0.0  # time.perf_counter() when the episode was accepted [s]
         self._phase = ""  # the controller's last reported phase of this episode
+        self.answer = ""  # the running episode's first answer (a re-sent request gets it again)
         self._send_state, self._resend, self._rejected = send_state, resend, rejected
         self._stepped, self._finished, self._snapshot = stepped, finished, snapshot
 
@@ -114,7 +102,10 @@ class SimEpisodes:
         return f"scene {self.sim.names}, target {self.sim.target}"
 
     def move_object(self, name: str, pose) -> None:
-        """Move one object of the scene; ValueError naming what is wrong."""
+        """Move one object of the scene; ValueError naming what is wrong (refused while an episode runs: the
+        grasp would be evaluated on a scene it was not planned for, and nothing would say so)."""
+        if self.running:
+            raise ValueError(f"episode '{self.plan_id}' is running: the scene changes after it (ResetScene ends it)")
         moved = [ObjectPlacement(o.name, pose if o.name == name else o.pose) for o in self.objects]
         if name not in self.sim.names:
             raise ValueError(f"object {name!r} is not in the scene {list(self.sim.names)}")
@@ -134,6 +125,12 @@ class SimEpisodes:
     def check_idle(self) -> None:
         if self.running:
             raise ValueError(f"episode '{self.plan_id}' is still running")
+
+    def first_answer(self, plan_id: str) -> str | None:
+        """The answer given to `plan_id` when it is the running episode's: a request re-sent by a client
+        whose answer was late or lost is answered as the first one was (accepted), never refused as busy
+        while its own grasp runs. None for any other plan (it is checked as a new request)."""
+        return self.answer if self.running and plan_id == self.plan_id else None
 
     def prepare(self, plan_id: str, plan: PlannedGrasp, variant: str) -> str:
         """Reset the scene for `plan` and place the hand on its approach; the episode runs from here.
@@ -223,6 +220,10 @@ class SimEpisodes:
             self._resend()  # the state or its command was lost (or not yet subscribed)
         elif action == lockstep.TIMEOUT:
             self._advance()  # on the last command
+        elif action == lockstep.LOST:
+            self.finish(CONTROLLER_LOST, f"controller lost: no effort command for controller_lost_s = "
+                                         f"{self.pacer.settings.controller_lost_s} s at tick {self.pacer.tick} "
+                                         f"({self.pacer.timeouts} tick timeouts); not evaluated")
         elif action == lockstep.START_TIMEOUT:
             self.finish(FAILED, f"no effort command within start_timeout_s = {self.pacer.settings.start_timeout_s} s")
 

@@ -37,7 +37,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
 from pbd_grasp.infra.cdr import LaneCommand
-from pbd_grasp.learning.sim_episodes import EpisodeResult, SimEpisodes, check_snapshot_dir, save_snapshot
+from pbd_grasp.learning.sim_episodes import EpisodeResult, SimEpisodes, save_snapshot
 from pbd_grasp.parameters.hand_sim import PACER, SCHEMA, initial_objects, pacer_settings, sim_params
 from pbd_grasp.ros.cell_node import CellNode, RateLimitedLog, enable_realtime, run_node
 from pbd_grasp.ros.grasp_action import (
@@ -77,7 +77,6 @@ class HandSimNode(CellNode):
         super().__init__("hand_sim")
         self.p = declare(self, SCHEMA, self._apply)
         p = self.p
-        check_snapshot_dir(p["snapshot_dir"])
         objects = initial_objects(p)
         self.sim = HandSimulator(objects, p["variant"], params=sim_params(p))
         self.state_out = StatePublisher(self)
@@ -120,8 +119,6 @@ class HandSimNode(CellNode):
             self.cell.pacer.settings = pacer_settings(self.p)
         elif name == "camera_rate_hz":
             self._start_camera()
-        elif name == "snapshot_dir":
-            check_snapshot_dir(value)
         elif name == "markers_rate_hz":
             self.feed.set_rate(value, self.sim.tick)
 
@@ -152,6 +149,10 @@ class HandSimNode(CellNode):
         return res
 
     def _execute_grasp(self, req, res):
+        first = self.cell.first_answer(req.plan.plan_id)
+        if first is not None:  # the same request again (the client's re-send): the same answer
+            res.accepted, res.message = True, first
+            return res
         res.message = self._start(req.plan)
         res.accepted = True
         return res
@@ -177,7 +178,7 @@ class HandSimNode(CellNode):
         self._feedback_next = self.sim.tick
         self.episode_pub.publish(plan_msg)
         self.cell.send_current()
-        message = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
+        message = self.cell.answer = f"episode '{plan_msg.plan_id}' started: {n_ticks} ticks"
         self.get_logger().info(message)
         return message
 

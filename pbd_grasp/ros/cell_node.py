@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 import signal
+import sys
 import time
 
 import rclpy
@@ -18,6 +19,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from pbd_grasp.lane import realtime
+from pbd_grasp.parameters import ParameterError, check_params_file, schema_of
+from pbd_grasp.ros import rcl
 from pbd_grasp.ros.matching import wait_acked
 
 PUBLISHED_PREFIX = "PUBLISHED "
@@ -50,6 +53,8 @@ class CellNode(Node):
     def __init__(self, *args, **kwargs):
         self._counted: list[CountingPublisher] = []
         super().__init__(*args, **kwargs)
+        clock_log = RateLimitedLog(self.get_logger())
+        rcl.guard_clock(self, lambda reason: clock_log.error(f"dropped: {reason}"))
 
     def create_publisher(self, *args, **kwargs) -> CountingPublisher:
         counted = CountingPublisher(super().create_publisher(*args, **kwargs))
@@ -164,6 +169,18 @@ def init_ros(args=None) -> StopRequest:
     return StopRequest()
 
 
+def _check_params_files(name: str, argv: list[str]) -> None:
+    """pbd_grasp.parameters.check_params_file for every `--params-file PATH` of the node's ROS arguments
+    (nodes without a schema: the file's syntax and sections only)."""
+    try:
+        schema = schema_of(name)
+    except ValueError:
+        schema = None
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--params-file":
+            check_params_file(argv[i + 1], name, schema)
+
+
 def run_node(node_class: type[CellNode], name: str, args=None, make_spin=None) -> int:
     """Run one node until Ctrl-C, SIGTERM or external shutdown (all normal exits, code 0).
 
@@ -175,6 +192,11 @@ def run_node(node_class: type[CellNode], name: str, args=None, make_spin=None) -
     SingleThreadedExecutor (EventsExecutor.spin of rclpy 7.1 ignores signals); `make_spin(node,
     executor) -> spin` gives a node its own loop body (the 1 kHz nodes' fast lane).
     """
+    try:
+        _check_params_files(name, sys.argv[1:] if args is None else list(args))
+    except ParameterError as exc:  # before rclpy reads the file: it ignores what it does not know
+        print(f"[FATAL] [{name}]: cannot start: {exc}", file=sys.stderr, flush=True)
+        return 2
     stop = init_ros(args)
     node = None
     try:

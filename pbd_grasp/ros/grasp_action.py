@@ -16,7 +16,6 @@ from pbd_grasp.vocabulary import (
     FAILED,
     FORCE_CLOSURE,
     NS_PER_S,
-    OUTCOMES,
     SIMULATION_ERROR,
     TICK_NS,
     TICK_S,
@@ -40,9 +39,7 @@ def error_code(outcome: str, evaluated: bool) -> int:
         return Result.SIMULATION_ERROR
     if outcome == FAILED and evaluated:
         return Result.NO_FORCE_CLOSURE
-    if outcome in OUTCOMES:
-        return Result.ABORTED
-    raise ValueError(f"unknown outcome {outcome!r}")
+    return Result.ABORTED  # every other end the cell made (no controller, controller lost, scene reset)
 
 
 def result_of(grasp_result, evaluated: bool) -> Result:

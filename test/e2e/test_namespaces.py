@@ -20,7 +20,8 @@ def demo(out, namespace: str, *extra: str) -> subprocess.Popen:
 
 
 def test_two_cells_in_two_namespaces_share_a_domain_each_with_its_own_bag(tmp_path, ros_env):
-    runs = {ns: demo(tmp_path / ns.strip("/"), ns) for ns in ("/cell1", "/cell2")}
+    domain = str(ros_env["domain_id"])  # one ROS domain for both (the demo's default is a private one each)
+    runs = {ns: demo(tmp_path / ns.strip("/"), ns, "--domain-id", domain) for ns in ("/cell1", "/cell2")}
     done = {ns: p.communicate(timeout=DEMO_TIMEOUT_S) + (p.returncode,) for ns, p in runs.items()}
     for ns, (stdout, stderr, code) in done.items():
         assert code == 0, f"{ns}: {stdout}\n{stderr}"

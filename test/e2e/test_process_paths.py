@@ -110,6 +110,11 @@ def test_a_signal_ends_the_demo_with_every_node_stopped_and_the_bag_finished(tmp
 
 def test_a_demo_killed_with_sigkill_leaves_no_node_running_and_a_finished_bag(tmp_path, ros_env):
     demo, nodes = demo_teaching(tmp_path)
+    # isolated like `grasp` by default: not the environment's domain, localhost-only discovery
+    for pid in nodes:
+        env = dict(item.split("=", 1) for item in Path(f"/proc/{pid}/environ").read_text().split("\0") if "=" in item)
+        assert env["ROS_DOMAIN_ID"] != str(ros_env["domain_id"]) and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+        assert f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (localhost)" in demo.text("out")
     demo.process.kill()  # nothing of the command runs any more: the nodes learn it from the kernel
     assert demo.finish() == -signal.SIGKILL
     assert_all_stopped(nodes, 20.0)  # each node stops as on Ctrl-C: the recorder finishes its bag
@@ -137,9 +142,9 @@ def test_a_stopped_recorder_is_named_and_its_bag_is_still_finished(tmp_path, ros
     assert_finished_bag(tmp_path / "run" / "bag")  # SIGCONT before the stop: it could finish the file
 
 
-def test_another_cell_on_the_domain_is_refused_naming_it(launch_node, tmp_path):
+def test_another_cell_on_the_domain_is_refused_naming_it(launch_node, tmp_path, ros_env):
     launch_node("hand_sim", {"camera_rate_hz": 0.0}, services=["/hand_sim/reset_scene"])
-    demo = Command("demo", "--out", str(tmp_path / "run"))
+    demo = Command("demo", "--out", str(tmp_path / "run"), "--domain-id", str(ros_env["domain_id"]))
     assert demo.finish(60.0) == 2, demo.text()
     assert "another cell runs on ROS_DOMAIN_ID=" in demo.text("err") and "hand_sim" in demo.text("err")
     assert not (tmp_path / "run" / "bag").exists() and not children(demo.process.pid)
@@ -171,3 +176,24 @@ def test_a_grasp_that_times_out_stops_its_nodes(tmp_path, ros_env):
     assert grasp.finish() == 2
     assert "grasp result from hand_sim: nothing within 2 s" in grasp.text("err")
     assert_all_stopped(nodes)
+
+
+def test_a_remote_node_that_dies_ends_the_grasp_naming_it(tmp_path, ros_env):
+    """hand_sim on "another host" (a `pbd-grasp nodes robot` process on the same domain) SIGKILLed into the
+    episode: `grasp --external robot` stops within its discovery lease naming the node, not after its 300-s
+    timeout."""
+    remote = Command("nodes", "robot", "--logs", str(tmp_path / "remote"))
+    try:
+        remote.wait_for_line("nodes: hand_sim, hybrid_controller up")
+        grasp = Command("grasp", "--external", "robot", "--duration", "120")
+        grasp.wait_for_line("grasp: started")
+        time.sleep(3.0)  # into the episode
+        sim = next(pid for pid, cmd in children(remote.process.pid).items() if "hand_sim" in cmd)
+        killed_at = time.monotonic()
+        os.kill(sim, signal.SIGKILL)
+        assert grasp.finish(90) == 3, grasp.text()
+        assert "(on another host) left the ROS graph" in grasp.text("err") and "Traceback" not in grasp.text()
+        assert time.monotonic() - killed_at < 45.0
+    finally:
+        remote.process.send_signal(signal.SIGINT)
+        remote.finish(60)

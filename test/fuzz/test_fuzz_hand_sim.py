@@ -48,7 +48,8 @@ from pbd_grasp.vocabulary import TablePose as PoseTuple
 SEED = fuzz_seed(12)
 SCENE = (("orange", (0.0, 0.0, 0.0)), ("mug", (0.1, 0.05, 0.0)))
 PARAMS = {"camera_rate_hz": 0.0, "object_names": [n for n, _ in SCENE],
-          "object_poses": [v for _, p in SCENE for v in p], "tick_timeout_s": 5.0, "start_timeout_s": 2.0}
+          "object_poses": [v for _, p in SCENE for v in p], "tick_timeout_s": 5.0, "start_timeout_s": 2.0,
+          "controller_lost_s": 30.0}
 SERVICES = ["/hand_sim/reset_scene", "/hand_sim/move_object", "/hand_sim/place_hand", "/hand_sim/execute_grasp"]
 COUNTS = {"reset_scene": 110, "move_object": 110, "place_hand": 130, "execute_grasp": 130, "effort_command": 250}
 CLOSE = [0.0, 0.2, 0.2, 0.2]  # spread, f1, f2, f3 torques [N m]
@@ -121,7 +122,12 @@ def place_expect(req) -> str:
 
 def plan_expect(plan, scene_names=tuple(n for n, _ in SCENE), variant_read: bool = True) -> str:
     """OK for a GraspPlan hand_sim can execute (pbd_grasp.robot.limits), else BAD; header, ids, human_grasp,
-    approach_source and expected_quality are information only (and object_variant unless read)."""
+    approach_source and expected_quality are information only (and object_variant unless read), but every
+    string is bounded (limits.MAX_ID_CHARS: a plan id rides on every 1 kHz message)."""
+    strings = (plan.plan_id, plan.object_name, plan.object_variant, plan.human_grasp, plan.barrett_grasp,
+               plan.approach_source, plan.strategy)
+    if any(len(s) > limits.MAX_ID_CHARS for s in strings):
+        return BAD
     if plan.object_name not in OBJECTS or plan.object_name not in scene_names:
         return BAD
     if plan.barrett_grasp not in BARRETT_GRASPS or (plan.strategy and plan.strategy not in STRATEGIES):
@@ -187,6 +193,7 @@ def _diagnostics(msgs) -> dict | None:
 
 
 def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
+    (tmp_path / "snapshots").mkdir()  # snapshot_dir: an existing folder (hand_sim creates none)
     process = launch_node("hand_sim", dict(PARAMS, snapshot_dir=str(tmp_path / "snapshots")), services=SERVICES)
     tally = Tally("hand_sim", tmp_path, SEED)
     results = graph.collect(GraspResult, "/grasp/result", EVENTS)
@@ -292,11 +299,16 @@ def test_fuzz_hand_sim(launch_node, launcher, graph, tmp_path):
         graph.spin_until(step, 30.0, f"the result of episode {plan_id[:40]!r}")
         return next(r for r in results[n_before:] if r.plan_id == plan_id)
 
-    # Plan ids become snapshot file names: none may land outside snapshot_dir (../, an absolute path)
-    # or stop the node (4 kB).
-    for plan_id in ("../escape", f"{tmp_path}/absolute_escape", LONG_STRING):
+    # Plan ids become snapshot file names: none may land outside snapshot_dir (../, an absolute path);
+    # one over limits.MAX_ID_CHARS (4 kB) is refused naming the bound, the node lives on.
+    for plan_id in ("../escape", f"{tmp_path}/absolute_escape"):
         episode(plan_id, 5)
         tally.record("execute_grasp", True, ANY, None)
+    answer = call(graph, tally, ExecuteGrasp, "/hand_sim/execute_grasp",
+                  ExecuteGrasp.Request(plan=orange_plan(LONG_STRING, 5)))
+    if answer is None or answer.accepted or f"more than the {limits.MAX_ID_CHARS} allowed" not in answer.message:
+        tally.fail("execute_grasp", "a 4 kB plan id was not refused naming the bound", detail=str(answer)[:200])
+    tally.record("execute_grasp", False, BAD, None)
     strays = [p for p in tmp_path.rglob("*.png") if tmp_path / "snapshots" not in p.parents]
     if strays:
         tally.fail("execute_grasp", "a snapshot was written outside snapshot_dir", detail=str(strays))
