@@ -6,7 +6,9 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from pbd_grasp.control import registry
 from pbd_grasp.glove.hand_model import GRASP_NAMES
+from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP
 from pbd_grasp.graph.roles import ROLES, parse_roles
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.vocabulary import OBJECTS, VARIANTS
@@ -48,9 +50,12 @@ def register(subparsers) -> None:
     parser.add_argument("--namespace", type=_args.ros_namespace, default="/",
                         help="ROS namespace of the whole cell (default /): cells in different namespaces share a "
                              "ROS_DOMAIN_ID; the bag holds this namespace's topics")
+    parser.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                        help=COMPOSE_HELP)
     parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                         help="parameters of the started nodes over config/<node>.yaml: sections '<node>: "
                              "ros__parameters: {name: value}' (docs/parameters.md); refused naming a bad one")
+    registry.add_law_argument(parser, "hybrid_controller (its parameter law)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run, check=check)
 
@@ -75,6 +80,7 @@ def check(args) -> None:
 
         started = tuple(n for n in NODES if n not in args.external) + ((BRIDGE,) if args.bridge else ())
         args.params = load_overlay(args.params_file, started, PER_RUN)
+    args.params = registry.law_overlay(args.law, args.external, args.params)
 
 
 def run(args) -> int:
@@ -90,7 +96,7 @@ def run(args) -> int:
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
                        bridge=args.bridge, external=args.external, params=args.params, domain_id=args.domain_id,
-                       namespace=args.namespace)
+                       namespace=args.namespace, compose=args.compose)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped

@@ -19,7 +19,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from pbd_grasp.cli.demo import REMOTE_HELP, external_roles
-from pbd_grasp.graph.processes import SIDES
+from pbd_grasp.control import registry
+from pbd_grasp.graph.processes import COMPOSE, COMPOSE_HELP, SIDES
 from pbd_grasp.infra import argtypes as _args
 from pbd_grasp.robot import limits
 from pbd_grasp.vocabulary import BARRETT_GRASPS, FORCE_CLOSURE, OBJECTS, POWER, PRECISION, VARIANTS, TablePose
@@ -69,6 +70,9 @@ def register(subparsers) -> None:
                         "(docs/parameters.md); refused naming a bad one")
     p.add_argument("--namespace", type=_args.ros_namespace, default="/",
                    help="ROS namespace of hand_sim and hybrid_controller (default /)")
+    p.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                   help=COMPOSE_HELP)
+    registry.add_law_argument(p, "the hybrid_controller started here (its parameter law)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run, check=check)
 
@@ -83,6 +87,7 @@ def check(args) -> None:
 
         started = tuple(n for n in NODES if n not in args.external) + ("recorder",)
         args.params = load_overlay(args.params_file, started, PER_RUN)
+    args.params = registry.law_overlay(args.law, args.external, args.params)
     planned_grasp(args)
 
 
@@ -120,7 +125,7 @@ def run(args) -> int:
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
                       domain_id=args.domain_id, progress=say, bag=bag, external=args.external,
-                      params=args.params, namespace=args.namespace)
+                      params=args.params, namespace=args.namespace, compose=args.compose)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
         return 3
@@ -147,7 +152,8 @@ def run(args) -> int:
               f"epsilon_l1 {out['epsilon_l1']:.4f}  volume_l1 {out['volume_l1']:.4g}")
         print(f"  contact force {out['contact_force_n']:.2f} N (sum of the simulated contact normal forces); "
               f"controller {c.get('phase')} at a pad force of {c.get('pad_force_n', math.nan):.2f} N "
-              f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N)")
+              f"(set-point {c.get('force_setpoint_n', math.nan):.2f} N), law {c.get('law', '?')}"
+              + (f"; {c['failure']}" if c.get("failure") else ""))
         print(f"  sim {out['sim_time_s']:.2f} s, wall {out['wall_time_s']:.2f} s, {out['tick_timeouts']} tick "
               f"timeouts; logs {out['logs']}")
         for key in ("plot", "snapshot", "bag"):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pbd_grasp.graph.processes import CELL_NODES, SIDES
+from pbd_grasp.graph.processes import CELL_NODES, COMPOSE, COMPOSE_HELP, SIDES
 from pbd_grasp.infra import argtypes as _args
 
 
@@ -26,6 +26,8 @@ def register(subparsers) -> None:
     p.add_argument("--logs", type=_args.out_dir, default=Path("out/nodes"), help="folder for the node logs")
     p.add_argument("--namespace", type=_args.ros_namespace, default="/",
                    help="ROS namespace of the nodes (default /; the commander and `demo --namespace` use the same)")
+    p.add_argument("--compose", choices=tuple(COMPOSE), default="none",
+                   help=COMPOSE_HELP)
     p.set_defaults(func=run)
 
 
@@ -35,7 +37,8 @@ def run(args) -> int:
 
     try:
         serve(expand_nodes(args.nodes), args.logs, args.domain_id,
-              progress=lambda line: print(line, file=sys.stderr, flush=True), namespace=args.namespace)
+              progress=lambda line: print(line, file=sys.stderr, flush=True), namespace=args.namespace,
+              compose=args.compose)
     except NodeDied as exc:
         print(f"pbd-grasp nodes: {exc}", file=sys.stderr)
         return 3

@@ -23,7 +23,7 @@ from pbd_grasp_msgs.msg import DemoPhase
 
 from pbd_grasp.graph.client import CellRunning, private_client, shared_client
 from pbd_grasp.graph.commander import Commander
-from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, discovery
+from pbd_grasp.graph.processes import CELL_NODES, Launcher, NodeDied, discovery, start_nodes
 from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.infra import safefile
 from pbd_grasp.infra.resources import config_path
@@ -69,6 +69,7 @@ class DemoOptions:
     # ROS_DOMAIN_ID of the nodes: None = a private random one (with external roles: the environment's)
     domain_id: int | None = None
     namespace: str = "/"  # the cell's ROS namespace (--namespace)
+    compose: str = "none"  # 'lane': hand_sim and hybrid_controller in one process (processes.start_nodes)
 
 
 @dataclass
@@ -242,11 +243,10 @@ def run_demo(opts: DemoOptions, execute_grasp: bool = True, recorder_params: dic
                   f"logs in {launcher.log_dir}")
     try:
         t = time.monotonic()
-        for node in here:
-            params = opts.params.get(node, {}) | node_parameters(node, opts, bag_dir, out)
-            if node == "recorder":
-                params |= recorder_params or {}
-            launcher.start(node, params)
+        params = {node: opts.params.get(node, {}) | node_parameters(node, opts, bag_dir, out) for node in here}
+        if "recorder" in params:
+            params["recorder"] |= recorder_params or {}
+        start_nodes(launcher, params, opts.compose)
         if opts.bridge:
             launcher.start(BRIDGE, opts.params.get(BRIDGE))
             opts.progress(f"live view: Foxglove app -> Open connection -> ws://localhost:{bridge_port()} "

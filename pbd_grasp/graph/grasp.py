@@ -17,13 +17,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticArray
+
 from pbd_grasp.graph.client import START_S, private_client, shared_client
 from pbd_grasp.graph.commander import Commander, Refused
 from pbd_grasp.graph.demo import UNRECORDED_TOPICS, recorder_namespace_params, stop_recorder_last
-from pbd_grasp.graph.processes import SIDES, Launcher, discovery
+from pbd_grasp.graph.processes import SIDES, Launcher, discovery, start_nodes
 from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.infra import safefile
 from pbd_grasp.ros.messages import table_pose
+from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import CONTROLLER_LOST, stamp_s
 
 NODES = SIDES["robot"]
@@ -42,14 +45,15 @@ EPISODE_TOPICS = ("hand/joint_states", "hand/tactile", "clock", "hand/effort_com
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
             bag: Path | None = None, external: tuple[str, ...] = (), params: dict | None = None,
-            namespace: str = "/") -> dict:
+            namespace: str = "/", compose: str = "none") -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller is not started here) and 'external'
     ({role: the nodes that provided it}). external: roles of NODES filled by nodes not started here
     (`realtime` and `snapshot` need hand_sim here). params: {node: parameters} over config/<node>.yaml (a
     checked --params-file, pbd_grasp.parameters.overlay; PER_RUN are this function's own). namespace: the
-    cell's ROS namespace. The grasp runs as an ExecuteGrasp goal of pbd_grasp.graph.commander."""
+    cell's ROS namespace; compose: 'lane' runs both nodes as one process (processes.start_nodes). The grasp
+    runs as an ExecuteGrasp goal of pbd_grasp.graph.commander."""
     here = tuple(n for n in NODES if n not in external)
     if "hand_sim" in external and (realtime or snapshot):
         raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
@@ -69,10 +73,10 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
         with client:
             domain = client.context.get_domain_id()
             progress(f"grasp: node processes in ROS_DOMAIN_ID={domain} ({where}); logs in {log_dir}")
-            result, status, providers = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s,
-                                               progress, bag, here, params or {})
+            result, status, providers, verdict = _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir,
+                                                        timeout_s, progress, bag, here, params or {}, compose)
             stop_recorder_last(launcher)
-    out = summary(result, status, time.perf_counter() - wall_start)
+    out = summary(result, status, time.perf_counter() - wall_start, verdict)
     out["external"] = providers
     if bag:
         out["bag"] = str(bag)
@@ -88,10 +92,12 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     return out
 
 
-def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, params):
+def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, progress, bag, here, params, compose):
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
-    `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes})."""
+    `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes}, the law and
+    failure the controller's last /diagnostics of it name)."""
     cell = Commander(client=client)
+    diagnostics = client.collect(DiagnosticArray, cell.name("diagnostics"), EVENTS)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                   "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
                   "variant": plan.object_variant, "camera_rate_hz": 0.0}
@@ -100,10 +106,8 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if bag:
         launcher.start("recorder", params.get("recorder", {}) | {"output": str(bag)}
                        | recorder_namespace_params(launcher.namespace))
-    if "hand_sim" in here:
-        launcher.start("hand_sim", params.get("hand_sim", {}) | sim_params)
-    if "hybrid_controller" in here:
-        launcher.start("hybrid_controller", params.get("hybrid_controller", {}) | {"episode_log_dir": str(log_dir)})
+    own = {"hand_sim": sim_params, "hybrid_controller": {"episode_log_dir": str(log_dir)}}
+    start_nodes(launcher, {n: params.get(n, {}) | own[n] for n in here}, compose)
     waiting = [n for n in NODES if n not in here]
     progress(f"grasp: started {', '.join(p.name for p in launcher.processes) or 'no node'}"
              + (f"; waiting for {', '.join(waiting)}" if waiting else ""))
@@ -134,14 +138,27 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     except Refused as exc:
         raise ValueError(str(exc)) from None
     client.spin_for(STATUS_TAIL_S)
-    return result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id], providers
+    return (result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id], providers,
+            controller_verdict(diagnostics, plan.plan_id))
 
 
-def summary(result, status: list, wall_s: float) -> dict:
+def controller_verdict(diagnostics: list, plan_id: str) -> dict[str, str]:
+    """{'law': ..., 'failure': ...} of hybrid_controller's last /diagnostics about plan `plan_id` ({} if none)."""
+    for array in reversed(diagnostics):
+        for status in array.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == "hybrid_controller" and values.get("plan_id") == plan_id:
+                return {k: values.get(k, "") for k in ("law", "failure")}
+    return {}
+
+
+def summary(result, status: list, wall_s: float, verdict: dict | None = None) -> dict:
     """The printed fields: the GraspResult's (grasp_force_n = the simulator's sum of the hand-object
     contact normal forces) and the controller's last status (its grasp_force_n = the filtered pad
-    force the law controls), with the range of the latter after 3 s of simulated time. A controller that
-    stopped answering (CONTROLLER_LOST) is quoted by nothing: its last status predates the episode's end."""
+    force the law controls), with the range of the latter after 3 s of simulated time; verdict: the law
+    and its failure ('' or e.g. "law 'x' returned NaN at tick 812") from the controller's /diagnostics. A
+    controller that stopped answering (CONTROLLER_LOST) is quoted by nothing: its last status predates the
+    episode's end."""
     last = status[-1] if status and result.outcome != CONTROLLER_LOST else None
     late = [s.grasp_force for s in status if stamp_s(s.header.stamp) >= 3.0]
     return {
@@ -159,5 +176,5 @@ def summary(result, status: list, wall_s: float) -> dict:
             "pad_force_after_3s_n": [min(late), max(late)] if late else None,
             "ticks": last.ticks, "rejected_inputs": last.rejected_inputs,
             "update_p50_s": last.update_p50, "update_p99_s": last.update_p99,
-        },
+        } | (verdict or {}),
     }

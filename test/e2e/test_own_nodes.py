@@ -1,4 +1,4 @@
-"""A user's own node in place of one of the cell's, as docs/own_node.md tells it: the example nodes of
+"""A user's own node in place of one of the cell's, as docs/tutorials/03_your_own_node.md tells it: the example nodes of
 examples/ (plain rclpy) started by hand, `pbd-grasp demo|grasp --external ROLE` starting the rest and
 waiting for the role's contract (docs/contracts.md), not for a node name."""
 from __future__ import annotations
