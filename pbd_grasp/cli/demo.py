@@ -111,6 +111,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:
-        print(f"demo: {'force closure' if report.success else report.outcome} in {report.wall_time_s:.1f} s wall; "
+        verdict = "force closure" if report.success else report.outcome + (f" ({report.grasp_message})"
+                                                                           if report.grasp_message else "")
+        print(f"demo: {verdict} in {report.wall_time_s:.1f} s wall; "
               f"bag {report.bag}; plots {', '.join(str(v) for v in outputs.values())}")
     return 0 if report.success else 1

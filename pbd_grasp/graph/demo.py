@@ -88,6 +88,7 @@ class DemoReport:
     approach_source: str = ""
     plan_id: str = ""
     outcome: str = ""
+    grasp_message: str = ""  # hand_sim's words on the outcome (why a grasp failed: e.g. controller lost, for how long)
     epsilon_l1: float = 0.0
     volume_l1: float = 0.0
     grasp_force_n: float = 0.0
@@ -195,7 +196,9 @@ def execute(cell: Commander, config: dict, event, report: DemoReport, say: Calla
     report.timed("grasp", t)
     report.outcome, report.epsilon_l1, report.volume_l1 = result.outcome, result.epsilon_l1, result.volume_l1
     report.grasp_force_n, report.sim_time_s = round(result.grasp_force, 3), round(result.sim_time, 3)
-    say(f"[6/6] robot grasp: {result.outcome}, epsilon_l1 {result.epsilon_l1:.4f}, volume_l1 "
+    report.grasp_message = result.message
+    why = f" ({result.message})" if result.outcome != FORCE_CLOSURE and result.message else ""
+    say(f"[6/6] robot grasp: {result.outcome}{why}, epsilon_l1 {result.epsilon_l1:.4f}, volume_l1 "
         f"{result.volume_l1:.3g}, force {result.grasp_force:.2f} N after {result.sim_time:.1f} s sim "
         f"({result.wall_time:.1f} s wall)")
 
