@@ -5,8 +5,10 @@ Start the robot side first (another shell, same ROS_DOMAIN_ID):
 then:
     python examples/commander_demo.py [--namespace /] [--domain-id N] [--object rice_box] [--grasp wrap]
 
-It prints the feedback of both grasps (~4 lines per second of simulated time), the canceled grasp's
-outcome and how many ticks the cancel took, and the completed grasp's result; exit code 0 when the
+It prints the feedback of both grasps (<= 4 lines per second of simulated time), the canceled grasp's
+outcome and how many ticks the cancel took after the last feedback it had seen (the feedback comes at
+most 25 times a second of wall time: in lockstep every ~100 ticks, so the lane moves on between a
+feedback and the cancel it prompts), and the completed grasp's result; exit code 0 when the
 first grasp ended canceled and the second reached force closure.
 """
 from __future__ import annotations
@@ -17,7 +19,7 @@ import sys
 from pbd_grasp.graph.commander import Commander
 from pbd_grasp.vocabulary import CANCELED, FORCE_CLOSURE, TablePose
 
-PRINT_EVERY_S = 0.25  # feedback lines per second of simulated time: 4
+PRINT_EVERY_S = 0.25  # at least this much simulated time between two feedback lines [s]
 
 
 def watch(task, cancel_at_s: float | None = None) -> int | None:
@@ -57,7 +59,10 @@ def main(argv=None) -> int:
         print(f"grasp 1 '{first.plan.plan_id}' accepted: cancel at {args.cancel_at} s", flush=True)
         asked = watch(first, args.cancel_at)
         r1 = first.result()
-        took = "" if asked is None else f", cancel took {round(r1.result.sim_time * 1000) - asked} ticks"
+        ticks = [f.tick for f in first.feedbacks]
+        spacing = max((b - a for a, b in zip(ticks, ticks[1:])), default=0)
+        took = "" if asked is None else (f", cancel took {round(r1.result.sim_time * 1000) - asked} ticks after the "
+                                         f"feedback of tick {asked} (feedback every <= {spacing} ticks)")
         print(f"grasp 1: {first.status}, outcome {r1.result.outcome} after {r1.result.sim_time:.3f} s{took} "
               f"(error {r1.error_code}: {r1.error_msg})", flush=True)
 

@@ -7,7 +7,7 @@ with Commander(namespace="/") as cell:           # a cell started with `pbd-gras
     cell.reset_scene({"rice_box": TablePose(0.0, 0.0, 0.0)}, target="rice_box")
     task = cell.start_grasp(plan)                  # a pbd_grasp_msgs/GraspPlan
     while not task.is_complete():
-        print(task.feedback())                     # ExecuteGrasp.Feedback, ~25 Hz of simulated time
+        print(task.feedback())                     # ExecuteGrasp.Feedback, <= 25 Hz (docs/commander.md)
     print(task.result().result.outcome)            # ExecuteGrasp.Result (its GraspResult, error code)
 ```
 

@@ -23,7 +23,7 @@ from pbd_grasp.vocabulary import (
 
 Result = ExecuteGrasp.Result
 SUCCEEDED, ABORTED = "succeeded", "aborted"  # the goal's terminal states besides CANCELED
-FEEDBACK_RATE_HZ = 25.0  # feedback per second of simulated time (a viewer's rate)
+FEEDBACK_RATE_HZ = 25.0  # feedback per second of simulated time, and at most per second of wall time [Hz]
 
 
 def error_code(outcome: str, evaluated: bool) -> int:

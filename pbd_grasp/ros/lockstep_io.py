@@ -229,6 +229,10 @@ class StatePublisher:
         for mirror, data in zip(self._mirrors, (clock_bytes, self._js_bytes, self._tac_bytes)):
             mirror.offer(tick, data)
 
+    def publish_state(self, state) -> None:
+        """Publish a pbd_grasp.vocabulary.HandState (its tick, joint positions and pad forces)."""
+        self.publish(state.tick, state.joint_positions_rad, state.tactile_n)
+
     def republish(self) -> None:
         """Send the last tick's state pair again (the controller answers a repeat again); the
         controller's pair first (it steps on the second), /clock (`publish`) after it."""

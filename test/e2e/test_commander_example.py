@@ -1,5 +1,5 @@
 """examples/commander_demo.py against the real robot side (hand_sim + hybrid_controller processes): the
-first grasp ends canceled a few ticks after the cancel, the second reaches force closure."""
+first grasp ends canceled within a few ticks of the cancel, the second reaches force closure."""
 from __future__ import annotations
 
 import re
@@ -19,8 +19,12 @@ def test_the_commander_example_cancels_one_grasp_and_completes_another(launch_no
     print(run.stdout)
     assert run.returncode == 0, run.stdout + run.stderr
     feedback = [line for line in run.stdout.splitlines() if line.startswith("  t ")]
-    assert len(feedback) >= 4 + 16  # 4 lines per simulated second: ~1 s canceled, ~5 s completed
-    canceled = re.search(r"grasp 1: canceled, outcome canceled after ([\d.]+) s, cancel took (\d+) ticks", run.stdout)
-    assert canceled and 1.0 <= float(canceled[1]) < 1.2 and int(canceled[2]) <= 50, run.stdout
+    # a line per 0.25 s of simulated time at most, from feedback <= 25 a second of wall time (in lockstep
+    # every ~0.1 s of simulated time): at least 2 lines per simulated second, ~1 s canceled, 5 s completed
+    assert len(feedback) >= 2 + 10, feedback
+    canceled = re.search(r"grasp 1: canceled, outcome canceled after ([\d.]+) s, cancel took (\d+) ticks after the "
+                         r"feedback of tick \d+ \(feedback every <= (\d+) ticks\)", run.stdout)
+    # the cancel lands within 50 ticks of the next feedback the lane would have sent
+    assert canceled and 1.0 <= float(canceled[1]) < 1.3 and int(canceled[2]) <= int(canceled[3]) + 50, run.stdout
     done = re.search(r"grasp 2: succeeded, outcome force_closure, epsilon_l1 ([\d.]+)", run.stdout)
     assert done and float(done[1]) > 0.0, run.stdout

@@ -72,9 +72,10 @@ def test_a_grasp_goal_streams_feedback_and_ends_in_the_result_on_grasp_result(ce
     assert result.result.outcome == on_topic.outcome == FORCE_CLOSURE
     assert result.result.epsilon_l1 == on_topic.epsilon_l1 > 0.0
     ticks = [f.tick for f in task.feedbacks]
-    duration_s = result.result.sim_time
-    # ~25 Hz of simulated time: one message every 40 ticks (a few may be lost on a busy machine)
-    assert 0.8 * 25 * duration_s <= len(ticks) <= 25 * duration_s + 1, len(ticks)
+    sim_s, wall_s = result.result.sim_time, result.result.wall_time
+    # every 40 ticks (25 Hz of simulated time) and at most 25 per second of wall time: each gap is the
+    # longer of the two, so at least 25 x sim x wall / (sim + wall) (a few may be lost on a busy machine)
+    assert 0.8 * 25 * sim_s * wall_s / (sim_s + wall_s) <= len(ticks) <= 25 * min(sim_s, wall_s) + 2, len(ticks)
     assert ticks == sorted(set(ticks)) and all(b - a >= 40 for a, b in zip(ticks, ticks[1:]))
     last = task.feedbacks[-1]
     assert math.isclose(last.episode_time, last.tick * 1e-3)
@@ -92,7 +93,9 @@ def test_cancel_stops_and_opens_the_hand_ends_canceled_and_frees_the_lane(cell, 
     assert task.status == "canceled" and result.error_code == Result.CANCELED
     assert result.result.outcome == CANCELED
     took = round(result.result.sim_time * 1000) - asked_tick
-    assert 0 <= took <= 50, took  # within a few ticks of the last feedback the client saw
+    ticks = [f.tick for f in task.feedbacks]
+    spacing = max(b - a for a, b in zip(ticks, ticks[1:]))  # <= 25 feedbacks a second of wall time
+    assert 0 <= took <= spacing + 50, (took, spacing)  # within a few ticks of the next feedback due
     assert max(result.result.final_joint_angles[1:]) < 0.05  # fingers open
     assert not task.cancel()  # a finished goal: answered, nothing canceled
     again = cell.start_grasp(plan(cell, "c2"))  # the lane is free at once
