@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import QoSPolicyKind, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from test_hand_sim_node import CLOSE, PARAMS, SERVICES, Controller, orange_plan, tick_of
 from visualization_msgs.msg import Marker, MarkerArray
@@ -212,3 +214,22 @@ def test_hand_sim_markers_are_the_poses_of_a_re_simulated_episode(launch_node, r
     heads = sorted(tuple(round(v, 9) for v in (f.points[1].x, f.points[1].y, f.points[1].z)) for f in forces)
     assert heads == sorted(tuple(round(v, 9) for v in (c.position.x, c.position.y, c.position.z))
                            for c in ctl.results[-1].contacts)
+
+
+def test_rviz_s_default_reliable_reader_is_told_the_qos_is_incompatible_a_best_effort_one_gets_the_scene(
+        launch_node, graph):
+    """RViz2's MarkerArray display subscribes reliable and volatile by default (depth 5). hand_sim's
+    /scene/markers is best effort (docs/commander.md: set the display's Reliability Policy to Best
+    Effort): the reliable reader gets an incompatible-QoS event naming the reliability policy and no
+    message; a best-effort reader gets the idle scene (re-sent once a second)."""
+    launch_node("hand_sim", PARAMS, topics=["/scene/markers"], services=SERVICES)
+    events, reliable, best_effort = [], [], []
+    rviz_default = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
+    graph.node.create_subscription(MarkerArray, "/scene/markers", reliable.append, rviz_default,
+                                   event_callbacks=SubscriptionEventCallbacks(incompatible_qos=events.append))
+    graph.node.create_subscription(MarkerArray, "/scene/markers", best_effort.append,
+                                   QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
+    graph.spin_until(lambda: best_effort and events, 10.0, "markers on the best-effort reader, a QoS event")
+    graph.spin_for(1.5)  # another idle re-send
+    assert events[0].last_policy_kind == QoSPolicyKind.RELIABILITY and not reliable
+    assert len(best_effort) >= 2 and any(m.ns == "table" for m in best_effort[-1].markers)
