@@ -199,8 +199,8 @@ def execute(cell: Commander, config: dict, event, report: DemoReport, say: Calla
     report.grasp_message = result.message
     why = f" ({result.message})" if result.outcome != FORCE_CLOSURE and result.message else ""
     say(f"[6/6] robot grasp: {result.outcome}{why}, epsilon_l1 {result.epsilon_l1:.4f}, volume_l1 "
-        f"{result.volume_l1:.3g}, force {result.grasp_force:.2f} N after {result.sim_time:.1f} s sim "
-        f"({result.wall_time:.1f} s wall)")
+        f"{result.volume_l1:.3g}, contact force {result.grasp_force:.2f} N (sum of the hand-object normal "
+        f"forces) after {result.sim_time:.1f} s sim ({result.wall_time:.1f} s wall)")
 
 
 # The parameters the demo sets per run (node_parameters): a --params-file may not set them.
