@@ -30,8 +30,9 @@ class Endpoint:
     """One row of a role's endpoint table.
 
     kind: PUBLISHES, SUBSCRIBES or SERVES; name: topic or service; type: as the graph spells it
-    (pkg/msg/Type, pkg/srv/Type); reliability, durability: of a topic ('' for a service); depth:
-    keep-last history [messages] (0 for a service); required: a replacement node must provide it.
+    (pkg/msg/Type, pkg/srv/Type; an action's hidden endpoints pkg/action/Type_SendGoal, ...);
+    reliability, durability: of a topic ('' for a service); depth: keep-last history [messages] (0 for a
+    service); required: a replacement node must provide it.
     """
 
     kind: str
@@ -88,7 +89,7 @@ def _endpoint(cells: list[str], where: str) -> Endpoint:
         raise ValueError(f"{where}: kind {kind!r} is not one of {KINDS}")
     if replacement not in (MUST, MAY):
         raise ValueError(f"{where}: replacement {replacement!r} is not {MUST!r} or {MAY!r}")
-    if not re.fullmatch(r"/[A-Za-z0-9_/]+", name) or not re.fullmatch(r"\w+/(msg|srv)/\w+", msg_type):
+    if not re.fullmatch(r"/[A-Za-z0-9_/]+", name) or not re.fullmatch(r"\w+/(msg|srv|action)/\w+", msg_type):
         raise ValueError(f"{where}: {name!r} [{msg_type!r}] is no ROS name and type")
     reliability, durability, depth = _qos(qos, where)
     if (kind == SERVES) != (not reliability):
