@@ -39,3 +39,20 @@ def test_an_invalid_namespace_exits_2_naming_it(tmp_path, ros_env):
     run = demo(tmp_path / "bad", "/9cell")
     _, stderr = run.communicate(timeout=60)
     assert run.returncode == 2 and "'/9cell' is not a valid ROS name" in stderr
+
+
+def test_a_composed_lane_runs_in_a_namespace_with_its_parameters(tmp_path, ros_env):
+    """`grasp --compose lane --namespace /cellc`: the cell_container's nodes take the namespace and their
+    sections of its parameter file (any namespace: /**/<node>), the bag holds /cellc's topics only."""
+    bag = tmp_path / "bag"
+    run = subprocess.run([sys.executable, "-m", "pbd_grasp.cli", "grasp", "--compose", "lane", "--namespace", "/cellc",
+                          "--force", "4.0", "--bag", str(bag), "--json"], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ))
+    assert run.returncode == 0, run.stdout + run.stderr
+    out = json.loads(run.stdout)
+    assert out["outcome"] == "force_closure" and out["controller"]["force_setpoint_n"] == 4.0
+    counts = topic_counts(bag)
+    # the grasp's own hand_sim parameters reached the hosted node: camera_rate_hz 0 (the default renders 1 Hz)
+    assert not counts.get("/cellc/camera/image_raw"), counts
+    assert counts["/cellc/hand/joint_states"] == 5000 and counts["/cellc/grasp/result"] == 1
+    assert not [t for t in counts if not t.startswith("/cellc/")], sorted(counts)
