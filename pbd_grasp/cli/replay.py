@@ -18,6 +18,9 @@ def register(subparsers) -> None:
     parser.add_argument("bag", type=_args.in_dir, help="bag folder recorded by `pbd-grasp demo` or `make bags`")
     parser.add_argument("--rate", type=_args.rate, default=1.0, help="playback speed factor (0.5 .. 2 tested)")
     parser.add_argument("--out", type=_args.out_dir, default=Path("out/replay"), help="folder for the node logs")
+    parser.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                        help="ROS namespace of the recognition nodes (default /); the bag may come from a cell in "
+                             "any namespace")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.set_defaults(func=run)
 
@@ -35,7 +38,8 @@ def run(args) -> int:
         print(f"pbd-grasp replay: --rate must be > 0, got {args.rate}", file=sys.stderr)
         return 2
     try:
-        report = replay(args.bag, args.out, args.rate, progress=lambda line: print(line, file=sys.stderr))
+        report = replay(args.bag, args.out, args.rate, progress=lambda line: print(line, file=sys.stderr),
+                        namespace=args.namespace)
     except (BagError, MetadataError, ValueError, FileNotFoundError, NodeDied, TimeoutError, RuntimeError) as exc:
         print(f"pbd-grasp replay: {exc}", file=sys.stderr)
         return 2

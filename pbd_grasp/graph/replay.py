@@ -3,6 +3,8 @@
 The player publishes the teacher's side of the bag (glove, tracker, camera, /demo/phase) into fresh
 object_recognizer, grasp_classifier and grasp_mapper processes; what they recognize (object, move,
 grasp, Barrett plan) is compared with what the live run recorded in the same bag (/demo/event).
+`namespace`: the recognition nodes run under it, and the bag's topics (recorded at the root or under the
+recording cell's namespace, read from its /demo/event) are played into it by `-r` remaps of the player.
 The bag is validated up front with the player's own check (:func:`pbd_grasp.bag.open_checked`), so a
 damaged bag is refused at once, naming file and byte offset, before any node starts; every wait is
 bounded (the bag's validated duration / rate + :data:`MARGIN_S`, at most ``limits.MAX_WAIT_S``).
@@ -25,7 +27,8 @@ from pbd_grasp.viz.demo_outputs import open_bag
 from pbd_grasp.vocabulary import S_PER_NS
 
 REPLAYED_TOPICS = ("/glove/joint_states", "/glove/tracker/wrist", "/camera/image_raw", "/camera/camera_info",
-                   "/demo/phase")
+                   "/demo/phase")  # under the recording cell's namespace
+EVENT_TOPIC = "/demo/event"
 RECOGNITION_NODES = ("object_recognizer", "grasp_classifier", "grasp_mapper")
 POSE_TOLERANCE_M = 0.005
 ANGLE_TOLERANCE_RAD = math.radians(2.0)
@@ -65,24 +68,32 @@ def _recognition(event) -> Recognition:
                        event.grasp.grasp_type)
 
 
-def recorded_recognition(bag: Path) -> Recognition:
-    """The last /demo/event of the live run recorded in `bag` (read with rosbags).
+def under(namespace: str, topic: str) -> str:
+    """Absolute `topic` (/demo/phase) under `namespace` (/cell2/demo/phase; "/" leaves it as it is)."""
+    return topic if namespace == "/" else namespace + topic
+
+
+def recorded_recognition(bag: Path) -> tuple[Recognition, str]:
+    """The last /demo/event of the live run recorded in `bag` (read with rosbags) and the namespace of
+    the cell that recorded it ("/" for /demo/event, "/cell2" for /cell2/demo/event).
 
     Raises:
-        ValueError: no /demo/event in the bag, or rosbags cannot read it.
+        ValueError: no /demo/event in the bag (under any namespace), or rosbags cannot read it.
     """
     from rosbags.highlevel import AnyReaderError
     from rosbags.serde import SerdeError
 
     try:
         with open_bag(bag) as reader:
-            connections = [c for c in reader.connections if c.topic == "/demo/event"]
-            events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+            connections = [c for c in reader.connections if c.topic.endswith(EVENT_TOPIC)]
+            events = [(c.topic, reader.deserialize(raw, c.msgtype))
+                      for c, _, raw in reader.messages(connections=connections)]
     except (AnyReaderError, SerdeError) as exc:
         raise ValueError(f"{bag}: rosbags cannot read it: {exc}") from None
     if not events:
         raise ValueError(f"{bag}: no /demo/event recorded, so there is nothing to compare a replay with")
-    return _recognition(events[-1])
+    topic, event = events[-1]
+    return _recognition(event), topic[:-len(EVENT_TOPIC)] or "/"
 
 
 @dataclass
@@ -100,8 +111,9 @@ class ReplayReport:
 
 
 def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None = None,
-           progress=print) -> ReplayReport:
-    """Play `bag` into fresh recognition nodes and compare what they recognize with the live run.
+           progress=print, namespace: str = "/") -> ReplayReport:
+    """Play `bag` into fresh recognition nodes (in `namespace`) and compare what they recognize with the
+    live run.
 
     Raises:
         BagError, MetadataError: the bag is damaged (before any node is started).
@@ -109,22 +121,28 @@ def replay(bag: Path, out_dir: Path, rate: float = 1.0, timeout_s: float | None 
     """
     bag = Path(bag)
     checked = open_checked(bag)
-    report = ReplayReport(str(bag), recorded_recognition(bag))
+    live, recorded_ns = recorded_recognition(bag)
+    report = ReplayReport(str(bag), live)
+    remaps = [arg for t in REPLAYED_TOPICS for arg in ("-r", f"{under(recorded_ns, t)}:={under(namespace, t)}")]
     limits.bounded("rate", rate, 1e-3, 1e3)
     deadline_s = min(timeout_s or checked.metadata.duration_ns * S_PER_NS / rate + MARGIN_S, limits.MAX_WAIT_S)
     started = time.monotonic()
-    with Launcher(Path(out_dir) / "logs", root=Path(out_dir)) as launcher:
-        with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",))) as client:
-            events = client.collect(DemonstrationEvent, "/demo/event", EVENTS)
-            plans = client.collect(GraspPlan, "/grasp/plan", LATCHED)
+    with Launcher(Path(out_dir) / "logs", root=Path(out_dir), namespace=namespace) as launcher:
+        with GraphClient("pbd_replay", watch=ProcessWatch(launcher, may_finish=("player",)),
+                         namespace=namespace) as client:
+            events = client.collect(DemonstrationEvent, "demo/event", EVENTS)
+            plans = client.collect(GraspPlan, "grasp/plan", LATCHED)
             client.refuse_other_cell(RECOGNITION_NODES + ("player",))
             for name in RECOGNITION_NODES:
                 launcher.start(name)
-            client.wait_for_topics(["/demo/event", "/grasp/human", "/grasp/plan"], START_S)
+            client.wait_for_topics([under(namespace, t) for t in (EVENT_TOPIC, "/grasp/human", "/grasp/plan")],
+                                   START_S)
             client.refuse_twins(RECOGNITION_NODES)
-            progress(f"replay: recognition nodes up; playing {bag} at {rate}x")
+            progress(f"replay: recognition nodes up in namespace {namespace}; playing {bag} at {rate}x")
             player = launcher.start("player", {"bag": str(bag.resolve()), "rate": rate,
-                                               "topics": list(REPLAYED_TOPICS), "wait_for_subscribers_s": 10.0})
+                                               "topics": [under(recorded_ns, t) for t in REPLAYED_TOPICS],
+                                               "wait_for_subscribers_s": 10.0},
+                                    extra_args=["--ros-args", *remaps] if recorded_ns != namespace else ())
             finished: list[float] = []
 
             def done() -> bool:

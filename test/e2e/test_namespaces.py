@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 from pbd_grasp.viz.demo_outputs import topic_counts
 
@@ -56,3 +57,16 @@ def test_a_composed_lane_runs_in_a_namespace_with_its_parameters(tmp_path, ros_e
     assert not counts.get("/cellc/camera/image_raw"), counts
     assert counts["/cellc/hand/joint_states"] == 5000 and counts["/cellc/grasp/result"] == 1
     assert not [t for t in counts if not t.startswith("/cellc/")], sorted(counts)
+
+
+def test_replay_plays_a_root_bag_into_recognition_nodes_in_a_namespace(tmp_path, ros_env):
+    """`replay --namespace /cellr`: the recognition nodes run under /cellr and the player's topics are
+    remapped there from the bag's root names; the recognition is the recorded one."""
+    bag = Path(__file__).resolve().parents[2] / "bags" / "thumb_index_finger"
+    run = subprocess.run([sys.executable, "-m", "pbd_grasp.cli", "replay", str(bag), "--namespace", "/cellr", "--out",
+                          str(tmp_path), "--json"], capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert run.returncode == 0, run.stdout + run.stderr
+    report = json.loads(run.stdout)
+    assert report["success"] and report["replayed"]["grasp_type"] == "thumb_index_finger"
+    assert "recognition nodes up in namespace /cellr" in run.stderr
+    assert "[cellr.object_recognizer]" in (tmp_path / "logs" / "object_recognizer.log").read_text()
