@@ -75,6 +75,9 @@ def test_describe_shows_unit_and_range_and_set_takes_effect_or_refuses_with_the_
     got = graph.call(GetParameters, "/hand_sim/get_parameters",
                      GetParameters.Request(names=["tick_timeout_s", "camera_rate_hz", "variant"]), 10.0).values
     assert (got[0].double_value, got[1].double_value, got[2].string_value) == (0.05, 8.0, "primitive")
+    # rclpy's own use_sim_time is set the normal way (`ros2 param set /hand_sim use_sim_time false` was refused)
+    for value in (True, False):
+        assert set_("use_sim_time", ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)).successful
 
 
 @pytest.mark.parametrize("node, params, message", [
