@@ -1,5 +1,5 @@
 # Grasp recognition (node `grasp_classifier`, pbd_grasp.grasp_recognition): segmentation and the model.
-grasp_classifier:
+/**/grasp_classifier:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     # The classifier model by name (entry points of group pbd_grasp.grasp_classifiers): logistic, knn, ...
     classifier: logistic

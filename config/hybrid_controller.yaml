@@ -1,6 +1,6 @@
 # Hybrid force/position grasp controller (node `hybrid_controller`, pbd_grasp.control; paper sect. 3).
 # q = (spread, f1, f2, f3 proximal) [rad]; x = T q; e per eq. (2); f = D e; torques F = T^T f.
-hybrid_controller:
+/**/hybrid_controller:  # any namespace (--ros-args -r __ns:=/cell2)
   ros__parameters:
     # The control law by name (entry points of group pbd_grasp.control_laws; `pbd-grasp laws`). The
     # parameters below are the hybrid law's; another law's go in a section of its name (position: {kp_finger: 1.0}).

@@ -69,6 +69,10 @@ OUTCOMES = (FORCE_CLOSURE, FAILED, SIMULATION_ERROR, DISCARDED_TABLE, DISCARDED_
 # steps its controller in process and never stores it).
 CONTROLLER_LOST = "controller_lost"
 DISCARDS = (DISCARDED_TABLE, DISCARDED_REACH)
+# An episode on the graph can also end because a client canceled its goal (never in a sweep, so never
+# in the experience database, whose outcome column keeps OUTCOMES).
+CANCELED = "canceled"
+EPISODE_OUTCOMES = OUTCOMES + (CANCELED,)
 # What placing the hand on an approach returns when it is not discarded.
 PLACED = "placed"
 

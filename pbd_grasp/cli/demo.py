@@ -47,6 +47,9 @@ def register(subparsers) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start foxglove_bridge: watch the cell live in the Foxglove app at "
                              "ws://localhost:8765 (config/foxglove_bridge.yaml, layout config/foxglove_layout.json)")
+    parser.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                        help="ROS namespace of the whole cell (default /): cells in different namespaces share a "
+                             "ROS_DOMAIN_ID; the bag holds this namespace's topics")
     parser.add_argument("--compose", choices=tuple(COMPOSE), default="none",
                         help=COMPOSE_HELP)
     parser.add_argument("--params-file", type=_args.in_file, metavar="YAML",
@@ -93,7 +96,7 @@ def run(args) -> int:
                        seed=args.seed, realtime=args.realtime, out_dir=out, variant=args.variant, progress=progress,
                        alarm=lambda text: print(f"pbd-grasp demo: {text}", file=sys.stderr, flush=True),
                        bridge=args.bridge, external=args.external, params=args.params, domain_id=args.domain_id,
-                       compose=args.compose)
+                       namespace=args.namespace, compose=args.compose)
     try:
         report = run_demo(opts)
     except NodeDied:  # already said when it was noticed (opts.alarm), before the nodes were stopped
@@ -104,12 +107,14 @@ def run(args) -> int:
     from pbd_grasp.viz.demo_outputs import write_outputs
 
     title = f"{report.object_name}: {report.barrett_grasp} grasp, {report.outcome.replace('_', ' ')}"
-    outputs = write_outputs(Path(report.bag), out, report.plan_id, title)
+    outputs = write_outputs(Path(report.bag), out, report.plan_id, title, args.namespace)
     summary = asdict(report) | {"success": report.success, "outputs": outputs}
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     else:
-        print(f"demo: {'force closure' if report.success else report.outcome} in {report.wall_time_s:.1f} s wall")
+        verdict = "force closure" if report.success else report.outcome + (f" ({report.grasp_message})"
+                                                                           if report.grasp_message else "")
+        print(f"demo: {verdict} in {report.wall_time_s:.1f} s wall")
         print(f"  bag:   {report.bag}")
         print("  plots: " + ", ".join(outputs[k] for k in ("grasp_log", "final_grasp") if k in outputs))
         print(f"  data:  {outputs['topic_counts']} (messages per topic), {out / 'logs'} (each node's output)")

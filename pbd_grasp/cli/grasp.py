@@ -72,6 +72,8 @@ def register(subparsers) -> None:
     p.add_argument("--params-file", type=_args.in_file, metavar="YAML",
                    help="parameters of hand_sim, hybrid_controller and the recorder over config/<node>.yaml "
                         "(docs/parameters.md); refused naming a bad one")
+    p.add_argument("--namespace", type=_args.ros_namespace, default="/",
+                   help="ROS namespace of hand_sim and hybrid_controller (default /)")
     p.add_argument("--compose", choices=tuple(COMPOSE), default="none",
                    help=COMPOSE_HELP)
     registry.add_law_argument(p, "the hybrid_controller started here (its parameter law)")
@@ -129,7 +131,7 @@ def run(args) -> int:
     try:
         out = execute(plan, realtime=args.realtime, snapshot=args.snapshot, timeout_s=args.timeout,
                       log_dir=args.logs or work / "logs", domain_id=args.domain_id, progress=say, bag=bag,
-                      external=args.external, params=args.params, compose=args.compose)
+                      external=args.external, params=args.params, namespace=args.namespace, compose=args.compose)
         code = _report(args, plan, out, bag)
     except NodeDied as exc:
         print(f"pbd-grasp grasp: {exc}", file=sys.stderr)
@@ -161,7 +163,7 @@ def _report(args, plan, out: dict, bag: Path | None) -> int:
     elif args.plot:  # the controller is not the project's: the hand's side of the episode, from the bag
         from pbd_grasp.viz.demo_outputs import plot_bag
 
-        out["plot"] = str(plot_bag(bag, args.plot, f"{title} (from the bag)"))
+        out["plot"] = str(plot_bag(bag, args.plot, f"{title} (from the bag)", args.namespace))
     if args.json:
         print(json.dumps(out, sort_keys=True))
     else:

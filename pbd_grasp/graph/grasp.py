@@ -18,14 +18,14 @@ import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
-from pbd_grasp_msgs.msg import ControllerStatus, GraspResult
-from pbd_grasp_msgs.srv import ExecuteGrasp, ResetScene
 
 from pbd_grasp.graph.client import START_S, private_client, shared_client
-from pbd_grasp.graph.demo import UNRECORDED_TOPICS, stop_recorder_last
+from pbd_grasp.graph.commander import Commander, Refused
+from pbd_grasp.graph.demo import UNRECORDED_TOPICS, recorder_namespace_params, stop_recorder_last
 from pbd_grasp.graph.processes import SIDES, Launcher, discovery, start_nodes
 from pbd_grasp.graph.roles import wait_for_roles
 from pbd_grasp.infra import safefile
+from pbd_grasp.ros.messages import table_pose
 from pbd_grasp.ros.qos import EVENTS
 from pbd_grasp.vocabulary import CONTROLLER_LOST, stamp_s
 
@@ -38,21 +38,22 @@ MATCH_SETTLE_S = 0.5
 # The parameters `execute` sets per grasp: a --params-file may not set them.
 PER_RUN = {"recorder": ("output",), "hybrid_controller": ("episode_log_dir",),
            "hand_sim": ("object_names", "realtime", "object_poses", "variant", "camera_rate_hz", "snapshot_dir")}
-EPISODE_TOPICS = ("/hand/joint_states", "/hand/tactile", "/clock", "/hand/effort_command", "/hand/episode",
-                  "/grasp/result", "/controller/status")
+EPISODE_TOPICS = ("hand/joint_states", "hand/tactile", "clock", "hand/effort_command", "hand/episode",
+                  "grasp/result", "controller/status")  # relative: under the cell's namespace
 
 
 def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_s: float = 300.0,
             log_dir: Path | None = None, domain_id: int | None = None, progress=lambda line: None,
             bag: Path | None = None, external: tuple[str, ...] = (), params: dict | None = None,
-            compose: str = "none") -> dict:
+            namespace: str = "/", compose: str = "none") -> dict:
     """Run one grasp (a pbd_grasp_msgs/GraspPlan) through the node processes; returns `summary`'s
     dict plus 'logs', 'domain_id', 'snapshot' (when asked for) and 'episode_log' (the controller's
     per-tick log, <log_dir>/<plan_id>.npz; None when the controller is not started here) and 'external'
     ({role: the nodes that provided it}). external: roles of NODES filled by nodes not started here
     (`realtime` and `snapshot` need hand_sim here). params: {node: parameters} over config/<node>.yaml (a
-    checked --params-file, pbd_grasp.parameters.overlay; PER_RUN are this function's own). compose:
-    'lane' runs both nodes as one process (processes.start_nodes)."""
+    checked --params-file, pbd_grasp.parameters.overlay; PER_RUN are this function's own). namespace: the
+    cell's ROS namespace; compose: 'lane' runs both nodes as one process (processes.start_nodes). The grasp
+    runs as an ExecuteGrasp goal of pbd_grasp.graph.commander."""
     here = tuple(n for n in NODES if n not in external)
     if "hand_sim" in external and (realtime or snapshot):
         raise ValueError("hand_sim is not started here: --realtime and --snapshot need it here "
@@ -62,12 +63,12 @@ def execute(plan, realtime: bool = False, snapshot: Path | None = None, timeout_
     snapshot_dir = Path(snapshot_tmp.name) if snapshot_tmp else None
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="pbd_grasp_grasp_"))
     wall_start = time.perf_counter()
-    with Launcher(log_dir) as launcher:
+    with Launcher(log_dir, namespace=namespace) as launcher:
         if external:
-            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id)
+            client, launcher.env = shared_client("pbd_grasp_grasp", launcher, here, domain_id, namespace)
             where = f"{', '.join(external)} not started here, {discovery(launcher.env)}"
         else:
-            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id)
+            client, launcher.env = private_client("pbd_grasp_grasp", launcher, NODES, domain_id, namespace=namespace)
             where = "localhost"
         with client:
             domain = client.context.get_domain_id()
@@ -95,16 +96,16 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     """Start the nodes `here` (and a recorder into `bag`), wait for all NODES, set the plan's scene, execute
     `plan`; (its GraspResult, the controller's statuses of it, {external role: its nodes}, the law and
     failure the controller's last /diagnostics of it name)."""
-    results = client.collect(GraspResult, "/grasp/result", EVENTS)
-    status = client.collect(ControllerStatus, "/controller/status", EVENTS)
-    diagnostics = client.collect(DiagnosticArray, "/diagnostics", EVENTS)
+    cell = Commander(client=client)
+    diagnostics = client.collect(DiagnosticArray, cell.name("diagnostics"), EVENTS)
     sim_params = {"object_names": [plan.object_name], "realtime": realtime,
                   "object_poses": [plan.object_pose.x, plan.object_pose.y, plan.object_pose.phi],
                   "variant": plan.object_variant, "camera_rate_hz": 0.0}
     if snapshot_dir:
         sim_params["snapshot_dir"] = str(snapshot_dir)
     if bag:
-        launcher.start("recorder", params.get("recorder", {}) | {"output": str(bag)})
+        launcher.start("recorder", params.get("recorder", {}) | {"output": str(bag)}
+                       | recorder_namespace_params(launcher.namespace))
     own = {"hand_sim": sim_params, "hybrid_controller": {"episode_log_dir": str(log_dir)}}
     start_nodes(launcher, {n: params.get(n, {}) | own[n] for n in here}, compose)
     waiting = [n for n in NODES if n not in here]
@@ -113,14 +114,16 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     client.wait_for_nodes(here, START_S)
     providers = wait_for_roles(client, waiting, [p.name for p in launcher.processes], START_S)
     client.watch_remote(n for nodes in providers.values() for n in nodes)
-    client.wait_for_services(["/hand_sim/execute_grasp", "/hand_sim/reset_scene"], START_S)
-    client.wait_for_topics(["/hand/effort_command"] + (["/controller/status"] if "hybrid_controller" in here else []),
-                           START_S)
-    client.wait_for_subscribers({"/hand/episode": 1, "/hand/joint_states": 1}, START_S)
+    cell.wait_until_ready(START_S, teacher=False)
+    client.wait_for_topics([cell.name("hand/effort_command")] + ([cell.name("controller/status")]
+                                                                 if "hybrid_controller" in here else []), START_S)
+    client.wait_for_subscribers({cell.name("hand/episode"): 1, cell.name("hand/joint_states"): 1}, START_S)
     if bag:
-        client.wait_for_subscriber("recorder", UNRECORDED_TOPICS, START_S)
+        client.wait_for_subscriber("recorder", recorder_namespace_params(launcher.namespace).get(
+            "exclude_regex", UNRECORDED_TOPICS), START_S)
     client.refuse_twins(NODES)
-    published = [t for t in EPISODE_TOPICS if client.node.count_publishers(t)]  # a user's controller: status or not
+    published = [cell.name(t) for t in EPISODE_TOPICS
+                 if client.node.count_publishers(cell.name(t))]  # a user's controller: status or not
     recorders = client.wait_for_recorders(published, RECORDER_S)
     for recorder, left in recorders.items():
         if left:
@@ -128,19 +131,15 @@ def _grasp(client, launcher, plan, realtime, snapshot_dir, log_dir, timeout_s, p
     if recorders:  # the publishers match a new subscription a moment after the graph shows it
         client.spin_for(MATCH_SETTLE_S)
     # The plan's object alone on the table at its pose (a hand_sim started elsewhere has its own scene).
-    scene = ResetScene.Request(object_names=[plan.object_name], poses=[plan.object_pose],
-                               variant=plan.object_variant, target=plan.object_name)
-    reset = client.call(ResetScene, "/hand_sim/reset_scene", scene, START_S)
-    if not reset.success:
-        raise ValueError(f"hand_sim refused the scene: {reset.message}")
-    answer = client.call(ExecuteGrasp, "/hand_sim/execute_grasp", ExecuteGrasp.Request(plan=plan), START_S)
-    if not answer.accepted:
-        raise ValueError(f"hand_sim refused the grasp: {answer.message}")
-    client.spin_until(lambda: any(r.plan_id == plan.plan_id for r in results), timeout_s,
-                      "grasp result from hand_sim")
+    try:
+        cell.reset_scene({plan.object_name: table_pose(plan.object_pose)}, plan.object_variant, plan.object_name,
+                         START_S)
+        result = cell.start_grasp(plan, START_S).result(timeout_s).result
+    except Refused as exc:
+        raise ValueError(str(exc)) from None
     client.spin_for(STATUS_TAIL_S)
-    return (next(r for r in results if r.plan_id == plan.plan_id), [s for s in status if s.plan_id == plan.plan_id],
-            providers, controller_verdict(diagnostics, plan.plan_id))
+    return (result, [s for s in cell.inbox["status"] if s.plan_id == plan.plan_id], providers,
+            controller_verdict(diagnostics, plan.plan_id))
 
 
 def controller_verdict(diagnostics: list, plan_id: str) -> dict[str, str]:

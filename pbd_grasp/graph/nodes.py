@@ -18,12 +18,12 @@ WATCH_S = 1.0  # spin period while serving [s]
 
 
 def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, progress=print,
-          compose: str = "none") -> None:
-    """Start `nodes` (compose 'lane': the lane's two in one process, processes.start_nodes) and keep them
-    running until an exception: NodeDied (checked every WATCH_S [s]), CellRunning, GraphTimeout,
+          namespace: str = "/", compose: str = "none") -> None:
+    """Start `nodes` in `namespace` (compose 'lane': the lane's two in one process, processes.start_nodes) and
+    keep them running until an exception: NodeDied (checked every WATCH_S [s]), CellRunning, GraphTimeout,
     KeyboardInterrupt; the processes are always stopped on the way out."""
-    with Launcher(log_dir) as launcher:
-        client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id)
+    with Launcher(log_dir, namespace=namespace) as launcher:
+        client, launcher.env = shared_client("pbd_grasp_nodes", launcher, nodes, domain_id, namespace)
         with client:
             where = discovery(launcher.env)
             if launcher.env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").upper() in ("LOCALHOST", "OFF"):
@@ -32,7 +32,8 @@ def serve(nodes: tuple[str, ...], log_dir: Path, domain_id: int | None = None, p
             start_nodes(launcher, dict.fromkeys(nodes), compose)
             client.wait_for_nodes(nodes, START_S)
             client.refuse_twins(nodes)
-            progress(f"nodes: {', '.join(nodes)} up in ROS_DOMAIN_ID={client.context.get_domain_id()} ({where}); "
+            progress(f"nodes: {', '.join(nodes)} up in namespace {namespace} of ROS_DOMAIN_ID="
+                     f"{client.context.get_domain_id()} ({where}); "
                      f"logs in {log_dir}; Ctrl-C stops them")
             while True:
                 client.spin_for(WATCH_S)

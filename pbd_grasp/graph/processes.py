@@ -25,6 +25,7 @@ import yaml
 
 from pbd_grasp.infra import procfs, safefile
 from pbd_grasp.infra.resources import config_path, share_dir
+from pbd_grasp.parameters import load_node_params
 from pbd_grasp.parameters.cell_container import FAILED_PREFIX, HOSTABLE, LANE
 
 
@@ -66,13 +67,20 @@ def _yaml_string(value: str) -> str:
     return json.dumps(value, ensure_ascii=False)
 
 
-def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None) -> list[str]:
-    """`--ros-args` for a node: its config YAML (when present) then `-p name:=value` overrides.
+def namespace_args(namespace: str) -> list[str]:
+    """The remapping that puts a process's nodes into `namespace` (none for "/")."""
+    return ["-r", f"__ns:={namespace}"] if namespace != "/" else []
+
+
+def ros_arguments(node: str, params: dict | None = None, params_file: str | Path | None = None,
+                  namespace: str = "/") -> list[str]:
+    """`--ros-args` for a node: its namespace (`-r __ns:=`, unless "/"), its config YAML (when present)
+    then `-p name:=value` overrides.
 
     rcl parses each value as YAML: strings (a user's path) go as double-quoted YAML scalars (JSON's
     escapes), so no character changes their meaning (` #` began a comment, `: ` a mapping, a newline or a
     quote broke the parse, digits became a number)."""
-    args = ["--ros-args"]
+    args = ["--ros-args", *namespace_args(namespace)]
     file = Path(params_file) if params_file else config_path(node)
     if file.is_file():
         args += ["--params-file", str(file)]
@@ -130,6 +138,7 @@ class Launcher:
     env: dict[str, str] | None = None
     processes: list[NodeProcess] = field(default_factory=list)
     root: Path | None = None  # the folder the user named that holds log_dir (default: log_dir itself)
+    namespace: str = "/"  # the ROS namespace of the nodes it starts (the cell's)
 
     def __post_init__(self):
         self.log_dir = Path(self.log_dir)
@@ -145,7 +154,8 @@ class Launcher:
         extra_args: Iterable[str] = (),
     ) -> NodeProcess:
         """Start executable `node`; `name` (default: node) labels its log and errors."""
-        return self.run(name or node, [find_executable(node), *extra_args, *ros_arguments(node, params, params_file)])
+        return self.run(name or node, [find_executable(node), *extra_args,
+                                       *ros_arguments(node, params, params_file, self.namespace)])
 
     def start_composed(self, label: str, nodes: dict[str, dict | None]) -> NodeProcess:
         """Start one `cell_container` process labelled `label` hosting `nodes` (node -> its overrides,
@@ -155,14 +165,14 @@ class Launcher:
         unknown = [n for n in nodes if n not in HOSTABLE]
         if unknown:
             raise ValueError(f"a cell_container cannot host {unknown}: one of {', '.join(HOSTABLE)}")
-        sections = {"cell_container": {"ros__parameters": {"nodes": list(nodes)}}}
+        sections = {"/**/cell_container": {"ros__parameters": {"nodes": list(nodes)}}}
         for node, params in nodes.items():
-            file = config_path(node)
-            values = yaml.safe_load(file.read_text())[node]["ros__parameters"] if file.is_file() else {}
-            sections[node] = {"ros__parameters": {**values, **(params or {})}}
+            values = load_node_params(node) if config_path(node).is_file() else {}
+            sections[f"/**/{node}"] = {"ros__parameters": {**values, **(params or {})}}  # in any namespace
         params_file = self.log_dir / f"{label}.params.yaml"
         params_file.write_text(yaml.safe_dump(sections, sort_keys=False))
-        process = self.run(label, [find_executable("cell_container"), "--ros-args", "--params-file", str(params_file)])
+        process = self.run(label, [find_executable("cell_container"), "--ros-args", *namespace_args(self.namespace),
+                                   "--params-file", str(params_file)])
         process.hosts = tuple(nodes)
         return process
 

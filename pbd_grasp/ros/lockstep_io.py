@@ -202,11 +202,11 @@ class StatePublisher:
 
     def __init__(self, node, joint_names: Sequence[str] = JOINT_NAMES,
                  pad_names: Sequence[str] = PAD_NAMES) -> None:
-        self.clock_pub = node.create_publisher(Clock, "/clock", LOCKSTEP)
-        self.js_pub = node.create_publisher(JointState, "/hand/joint_states", LOCKSTEP)
-        self.tac_pub = node.create_publisher(TactileArray, "/hand/tactile", LOCKSTEP)
-        self._mirrors = (ViewerMirror(node, Clock, "/clock"), ViewerMirror(node, JointState, "/hand/joint_states"),
-                         ViewerMirror(node, TactileArray, "/hand/tactile"))
+        self.clock_pub = node.create_publisher(Clock, "clock", LOCKSTEP)
+        self.js_pub = node.create_publisher(JointState, "hand/joint_states", LOCKSTEP)
+        self.tac_pub = node.create_publisher(TactileArray, "hand/tactile", LOCKSTEP)
+        self._mirrors = (ViewerMirror(node, Clock, "clock"), ViewerMirror(node, JointState, "hand/joint_states"),
+                         ViewerMirror(node, TactileArray, "hand/tactile"))
         self._clock = cdr.clock()
         self._js = cdr.joint_state(joint_names)
         self._tac = cdr.tactile(pad_names)
@@ -228,6 +228,10 @@ class StatePublisher:
             self.clock_pub.publish(clock_bytes)
         for mirror, data in zip(self._mirrors, (clock_bytes, self._js_bytes, self._tac_bytes)):
             mirror.offer(tick, data)
+
+    def publish_state(self, state) -> None:
+        """Publish a pbd_grasp.vocabulary.HandState (its tick, joint positions and pad forces)."""
+        self.publish(state.tick, state.joint_positions_rad, state.tactile_n)
 
     def republish(self) -> None:
         """Send the last tick's state pair again (the controller answers a repeat again); the
@@ -254,4 +258,4 @@ def command_subscription(node, callback: Callable):
     def read(data: bytes) -> None:
         callback(codec.unpack(data) or decode(data, HandCommand))
 
-    return node.create_subscription(HandCommand, "/hand/effort_command", read, LOCKSTEP, raw=True)
+    return node.create_subscription(HandCommand, "hand/effort_command", read, LOCKSTEP, raw=True)

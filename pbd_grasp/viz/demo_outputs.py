@@ -33,26 +33,28 @@ def topic_counts(bag: Path) -> dict[str, int]:
     return counts
 
 
-def grasp_log(bag: Path) -> dict[str, np.ndarray]:
+def grasp_log(bag: Path, namespace: str = "/") -> dict[str, np.ndarray]:
     """Arrays of the hand during the bag's grasp episodes.
 
     Returns time_s (N,) [s sim time], q_rad (N, 4) spread, f1, f2, f3 [rad], tactile_n (N, 3) [N],
     from /hand/joint_states and /hand/tactile paired by stamp; also status_time_s, grasp_force_n and
-    force_setpoint_n (M,) from /controller/status.
+    force_setpoint_n (M,) from /controller/status (each under `namespace`: the cell's).
     """
+    ns = "" if namespace == "/" else namespace
+    js_topic, tactile_topic, status_topic = f"{ns}/hand/joint_states", f"{ns}/hand/tactile", f"{ns}/controller/status"
     joints: dict[int, np.ndarray] = {}
     pads: dict[int, np.ndarray] = {}
     status = []
     with open_bag(bag) as reader:
         wanted = [c for c in reader.connections
-                  if c.topic in ("/hand/joint_states", "/hand/tactile", "/controller/status")]
+                  if c.topic in (js_topic, tactile_topic, status_topic)]
         for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = stamp_ns(msg.header.stamp)
-            if connection.topic == "/hand/joint_states":
+            if connection.topic == js_topic:
                 index = [list(msg.name).index(n) for n in ACTUATED_JOINTS]
                 joints[stamp] = np.asarray(msg.position)[index]
-            elif connection.topic == "/hand/tactile":
+            elif connection.topic == tactile_topic:
                 pads[stamp] = np.asarray(msg.normal_force, dtype=float)[:3]
             else:
                 status.append((stamp, msg.grasp_force, msg.force_setpoint))
@@ -68,10 +70,11 @@ def grasp_log(bag: Path) -> dict[str, np.ndarray]:
     }
 
 
-def plot_bag(bag: Path, path: Path, title: str) -> Path | None:
-    """The Fig.-7-style plot of the bag's grasp episodes (`grasp_log`; the closure force and its
-    set-point when the bag has /controller/status) into `path`; None when the bag has no episode."""
-    log = grasp_log(bag)
+def plot_bag(bag: Path, path: Path, title: str, namespace: str = "/") -> Path | None:
+    """The Fig.-7-style plot of the bag's grasp episodes (`grasp_log` of the cell in `namespace`; the
+    closure force and its set-point when the bag has its controller/status) into `path`; None when the
+    bag has no episode."""
+    log = grasp_log(bag, namespace)
     t = log["time_s"]
     if not len(t):
         return None
@@ -81,16 +84,17 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path | None:
     return plot_grasp_log(path, t, log["q_rad"], log["tactile_n"], force, setpoint, title=title)
 
 
-def write_outputs(bag: Path, out: Path, plan_id: str = "", title: str = "robot grasp") -> dict[str, str]:
-    """Write out/grasp_log.png (Fig. 7 style, `title` + "(from the bag)") and out/topic_counts.json;
-    returns their paths by name, with the final-grasp snapshot hand_sim wrote as out/<plan_id>.png when
-    it exists."""
+def write_outputs(bag: Path, out: Path, plan_id: str = "", title: str = "robot grasp",
+                  namespace: str = "/") -> dict[str, str]:
+    """Write out/grasp_log.png (Fig. 7 style, `title` + "(from the bag)") and out/topic_counts.json from
+    the bag of a cell in `namespace`; returns their paths by name, with the final-grasp snapshot hand_sim
+    wrote as out/<plan_id>.png when it exists."""
     out = Path(out)
     outputs = {}
     counts_path = out / "topic_counts.json"
     safefile.write(counts_path, json.dumps(topic_counts(bag), indent=1, sort_keys=True), root=out)
     outputs["topic_counts"] = str(counts_path)
-    plot = plot_bag(bag, out / "grasp_log.png", f"{title} (from the bag)")
+    plot = plot_bag(bag, out / "grasp_log.png", f"{title} (from the bag)", namespace)
     if plot is not None:
         outputs["grasp_log"] = str(plot)
     snapshot = out / f"{plan_id}.png"
