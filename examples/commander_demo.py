@@ -34,8 +34,8 @@ def watch(task, cancel_at_s: float | None = None) -> int | None:
         if f.episode_time - printed >= PRINT_EVERY_S:
             printed = f.episode_time
             pads = " ".join(f"{p:5.2f}" for p in f.pad_forces)
-            print(f"  t {f.episode_time:5.3f} s  phase {f.phase or '-':8s}  force {f.grasp_force:5.2f} N "
-                  f"(set-point {f.force_setpoint:4.2f})  pads [{pads}] N  contacts {f.contacts}", flush=True)
+            print(f"  t {f.episode_time:5.3f} s  phase {f.phase or '-':8s}  pad sum {f.pad_force_sum:5.2f} N "
+                  f"(closure set-point {f.force_setpoint:4.2f} N)  pads [{pads}] N  contacts {f.contacts}", flush=True)
         if cancel_at_s is not None and canceled_at is None and f.episode_time >= cancel_at_s:
             canceled_at = f.tick
             print(f"  cancel at tick {canceled_at}: {'taken' if task.cancel() else 'too late'}", flush=True)
@@ -72,8 +72,8 @@ def main(argv=None) -> int:
         r2 = second.result()
         g = r2.result
         print(f"grasp 2: {second.status}, outcome {g.outcome}, epsilon_l1 {g.epsilon_l1:.4f}, volume_l1 "
-              f"{g.volume_l1:.4g}, force {g.grasp_force:.2f} N, {len(g.contacts)} contacts after {g.sim_time:.3f} s "
-              f"({g.wall_time:.2f} s wall; {len(second.feedbacks)} feedback messages)", flush=True)
+              f"{g.volume_l1:.4g}, contact force {g.grasp_force:.2f} N, {len(g.contacts)} contacts after "
+              f"{g.sim_time:.3f} s ({g.wall_time:.2f} s wall; {len(second.feedbacks)} feedback messages)", flush=True)
     return 0 if r1.result.outcome == CANCELED and g.outcome == FORCE_CLOSURE else 1
 
 

@@ -128,7 +128,7 @@ class HandSimNode(CellNode):
         """Cancel the running episode (the action's cancel): the hand stops and opens, outcome canceled."""
         if not self.cell.running:
             return False
-        self.cell.cancel("canceled by the client")
+        self.cell.cancel(f"canceled by the client at tick {self.sim.tick}")
         self.feed.scene_changed(self.sim.model, contacts_valid=True)
         return True
 

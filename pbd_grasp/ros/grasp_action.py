@@ -84,7 +84,7 @@ class FeedbackBuffer:
         msg.episode_time = msg.tick * TICK_S
         f1, f2, f3 = float(pad_forces_n[0]), float(pad_forces_n[1]), float(pad_forces_n[2])
         msg.pad_forces[0], msg.pad_forces[1], msg.pad_forces[2] = f1, f2, f3
-        msg.grasp_force = f1 + f2 + f3
+        msg.pad_force_sum = f1 + f2 + f3
         msg.contacts = contacts
         return msg
 

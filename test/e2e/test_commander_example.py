@@ -24,7 +24,12 @@ def test_the_commander_example_cancels_one_grasp_and_completes_another(launch_no
     assert len(feedback) >= 2 + 10, feedback
     canceled = re.search(r"grasp 1: canceled, outcome canceled after ([\d.]+) s, cancel took (\d+) ticks after the "
                          r"feedback of tick \d+ \(feedback every <= (\d+) ticks\)", run.stdout)
-    # the cancel lands within 50 ticks of the next feedback the lane would have sent
-    assert canceled and 1.0 <= float(canceled[1]) < 1.3 and int(canceled[2]) <= int(canceled[3]) + 50, run.stdout
+    # hand_sim ends the episode at the tick the cancel reaches it (the hand opened, outcome canceled); how
+    # many ticks the lane ran while the cancel was on its way depends on the wall time of that trip (in
+    # lockstep the lane runs 2-3 ticks per ms): at most a simulated half second here
+    assert canceled, run.stdout
+    received = re.search(r"canceled by the client at tick (\d+)\)", run.stdout)
+    assert received and int(received[1]) == round(float(canceled[1]) * 1000), run.stdout
+    assert 1.0 <= float(canceled[1]) < 1.5 and int(canceled[2]) <= 500, run.stdout
     done = re.search(r"grasp 2: succeeded, outcome force_closure, epsilon_l1 ([\d.]+)", run.stdout)
     assert done and float(done[1]) > 0.0, run.stdout

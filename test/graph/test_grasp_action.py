@@ -80,7 +80,7 @@ def test_a_grasp_goal_streams_feedback_and_ends_in_the_result_on_grasp_result(ce
     last = task.feedbacks[-1]
     assert math.isclose(last.episode_time, last.tick * 1e-3)
     assert {f.phase for f in task.feedbacks} >= {"closing", "holding"} or "settled" in {f.phase for f in task.feedbacks}
-    assert math.isclose(last.grasp_force, sum(last.pad_forces)) and last.grasp_force > 0.5 * last.force_setpoint
+    assert math.isclose(last.pad_force_sum, sum(last.pad_forces)) and last.pad_force_sum > 0.5 * last.force_setpoint
     assert last.contacts >= 2 and last.force_setpoint > 0.0
 
 
