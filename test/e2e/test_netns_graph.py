@@ -110,7 +110,7 @@ def stop(proc, timeout_s=30):
 def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure(two_hosts, tmp_path):
     (a, b), start = two_hosts
     robot = start(b, "nodes", "nodes", "hybrid_controller", "--logs", str(tmp_path / "b_logs"))
-    wait_for_line(tmp_path / "nodes.err", "up in ROS_DOMAIN_ID", robot, 60)
+    wait_for_line(tmp_path / "nodes.err", " of ROS_DOMAIN_ID=", robot, 60)
     controller = next(pid for pid, cmd in children(robot.pid).items() if program(cmd) == "hybrid_controller")
     assert namespace_of(controller) == b.ns
     sent = a.counter("tx_packets")
@@ -139,7 +139,7 @@ def test_hand_sim_and_hybrid_controller_in_two_namespaces_grasp_to_force_closure
 def test_the_demo_runs_the_teacher_side_in_one_namespace_and_the_robot_side_in_the_other(two_hosts, tmp_path):
     (a, b), start = two_hosts
     robot = start(b, "nodes", "nodes", "robot", "--logs", str(tmp_path / "b_logs"))
-    wait_for_line(tmp_path / "nodes.err", "up in ROS_DOMAIN_ID", robot, 60)
+    wait_for_line(tmp_path / "nodes.err", " of ROS_DOMAIN_ID=", robot, 60)
     running = {program(cmd): pid for pid, cmd in children(robot.pid).items()}
     assert set(running) == {"hand_sim", "hybrid_controller"}
     assert {namespace_of(pid) for pid in running.values()} == {b.ns}
