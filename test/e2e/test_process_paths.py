@@ -105,7 +105,8 @@ def test_a_grasp_that_times_out_stops_its_nodes(tmp_path, ros_env):
     grasp.wait_for_line("grasp: started")
     nodes = nodes_of(grasp, 2)
     assert grasp.finish() == 2
-    assert "grasp result from hand_sim: nothing within 2 s" in grasp.text("err")
+    assert "result of grasp 'grasp_rice_box_wrap_" in grasp.text("err") and "nothing within 2 s" in grasp.text("err")
+    assert "logs kept in" in grasp.text("err")  # a grasp that did not reach force closure keeps its logs
     assert_all_stopped(nodes)
 
 
