@@ -8,7 +8,6 @@ as OS processes and always stops them, also when the test fails; `graph` is the 
 """
 from __future__ import annotations
 
-import glob
 import os
 import random
 import subprocess
@@ -23,7 +22,7 @@ os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
                       str(Path(__file__).resolve().parent.parent / "config" / "fastdds.xml"))
 
 from pbd_grasp.graph.client import GraphClient
-from pbd_grasp.graph.processes import Launcher, ProcessWatch
+from pbd_grasp.graph.processes import Launcher, ProcessWatch, clean_shared_memory
 
 # PBD_GRASP_TEST_DOMAIN_ID pins the domain (sessions that run side by side each take their own).
 _DOMAIN_ID = int(os.environ.get("PBD_GRASP_TEST_DOMAIN_ID") or random.Random().randint(30, 200))
@@ -45,7 +44,6 @@ def pytest_collection_modifyitems(config, items):
 def ros_env(tmp_path_factory):
     """Isolate ROS 2 for the whole session (set before any rclpy.init)."""
     log_dir = tmp_path_factory.mktemp("ros_log")
-    before = set(glob.glob("/dev/shm/fastrtps_*"))
     saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOG_DIR")}
     os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN_ID)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -56,12 +54,10 @@ def ros_env(tmp_path_factory):
             os.environ.pop(key, None)
         else:
             os.environ[key] = value
-    # Shared-memory files of processes that were killed hard: ours only (new since the session began).
-    for path in set(glob.glob("/dev/shm/fastrtps_*")) - before:
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+    # Shared-memory files of processes that were killed hard: only those whose owner is gone (Fast DDS's
+    # own check by their locks). Removing every file new since the session began took those of the
+    # live processes of another session running beside this one: their messages stopped arriving.
+    clean_shared_memory()
 
 
 @pytest.fixture
