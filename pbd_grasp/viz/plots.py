@@ -30,7 +30,7 @@ def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tact
     Returns the written path.
     """
     t = np.asarray(time_s) - (time_s[0] if len(time_s) else 0.0)
-    fig, (ax_f, ax_q) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    fig, (ax_f, ax_q) = plt.subplots(2, 1, sharex=True, figsize=(11, 6.5))
     for i, label in enumerate(PAD_LABELS):
         ax_f.plot(t, tactile_n[:, i], label=label, **STYLES[i])
     if grasp_force_n is not None:
@@ -38,12 +38,12 @@ def plot_grasp_log(path: str | Path, time_s: np.ndarray, q_rad: np.ndarray, tact
     if force_setpoint_n is not None:
         ax_f.plot(t, force_setpoint_n, "k--", lw=1.0, label="closure force set-point")
     ax_f.set_ylabel("force [N]")
-    ax_f.legend(fontsize=8, loc="upper left")
+    ax_f.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: covers no curve
     for i, label in enumerate(JOINT_LABELS):
         ax_q.plot(t, np.degrees(q_rad[:, i]), label=label, **STYLES[i])
     ax_q.set_ylabel("joint angle [deg]")
     ax_q.set_xlabel("time [s]")
-    ax_q.legend(fontsize=8, loc="upper left")
+    ax_q.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if contact_time_s is not None:
         for ax in (ax_f, ax_q):
             ax.axvline(contact_time_s - (time_s[0] if len(time_s) else 0.0), color="grey", ls=":")
