@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import sys
 import time
 
 import pbd_grasp.bench as bench_package
 from pbd_grasp.cli import package_modules
+from pbd_grasp.infra import procfs
 
 
 def register(subparsers) -> None:
@@ -32,19 +32,9 @@ def register(subparsers) -> None:
 
 def host(what: str) -> dict:
     """What the figures were measured on: the command as typed (without --json), CPU model, cores, UTC date."""
-    cpu = next((line.split(":", 1)[1].strip() for line in _read("/proc/cpuinfo").splitlines()
-                if line.startswith("model name")), platform.processor() or platform.machine())
-    command = " ".join(["pbd-grasp", *(a for a in sys.argv[1:] if a != "--json")]) or f"pbd-grasp bench {what}"
-    return {"bench": what, "command": command, "cpu": cpu, "cores": os.cpu_count(),
+    command = " ".join(["pbd-grasp", *(a for a in sys.argv[1:] if a != "--json")])
+    return {"bench": what, "command": command, "cpu": procfs.cpu_model(), "cores": os.cpu_count(),
             "date": time.strftime("%Y-%m-%d", time.gmtime()), "load_1min_start": round(os.getloadavg()[0], 2)}
-
-
-def _read(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
-    except OSError:
-        return ""
 
 
 def run(args) -> int:

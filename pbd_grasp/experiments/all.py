@@ -27,7 +27,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from pbd_grasp.infra import argtypes as _args
-from pbd_grasp.infra import safefile
+from pbd_grasp.infra import procfs, safefile
 from pbd_grasp.planning import experience
 
 NAME = "all"
@@ -156,14 +156,8 @@ def machine() -> dict:
     """The machine and software the run used."""
     import mujoco
 
-    cpu = platform.processor() or ""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), cpu)
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "os": platform.platform(), "python": platform.python_version(),
-            "mujoco": mujoco.__version__, "host": platform.node()}
+    return {"cpu": procfs.cpu_model(), "cores": os.cpu_count(), "os": platform.platform(),
+            "python": platform.python_version(), "mujoco": mujoco.__version__, "host": platform.node()}
 
 
 def sweep_seed(args) -> int:

@@ -1,11 +1,12 @@
-"""What Linux's /proc says about a process: state, parent, CPU time, memory, descriptors, children; and
-whether a TCP port of this network namespace listens.
+"""What Linux's /proc says about a process: state, parent, CPU time, memory, descriptors, children;
+whether a TCP port of this network namespace listens; and the machine's CPU model.
 
 Every function raises OSError when the process is gone (except `children` and `alive`, which skip it).
 """
 from __future__ import annotations
 
 import os
+import platform
 from pathlib import Path
 
 _TCP_LISTEN = "0A"  # the `st` column of /proc/net/tcp for a listening socket
@@ -86,3 +87,13 @@ def program(cmdline: str) -> str:
     rest = [w for w in words[1:] if not w.startswith("-")] if words and Path(words[0]).name.startswith("python") \
         else words
     return Path(rest[0]).name if rest else ""
+
+
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo's first `model name`; platform's guess where there is none)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")),
+                        platform.processor() or platform.machine())
+    except OSError:
+        return platform.processor() or platform.machine()
